@@ -1,0 +1,121 @@
+//! Initial particles of a column-collapse case: a lattice-filled soil column
+//! against the wall at x = 0 on the floor at z = 0, and boundary particles
+//! filling `layers` spacings outside the tank (floor, end walls, and the side
+//! walls at y = 0 and y = width in 3D).
+
+use super::{Case, InitialState};
+use crate::particles::{Soil, Walls};
+use crate::space::{Real, Tensor3, Vector};
+
+/// Extent of the tank interior: `[0, length] x [0, width] x [0, height]`
+/// (the y extent only in 3D). The last axis is vertical.
+pub fn interior<const D: usize>(case: &Case) -> Vector<D> {
+    let mut e = Vector::<D>::zeros();
+    e[0] = case.domain.length;
+    if D == 3 {
+        e[1] = case.domain.width.expect("resolved");
+    }
+    e[D - 1] = case.domain.height.expect("resolved");
+    e
+}
+
+/// Extent of the column: `length x width x height`.
+fn column<const D: usize>(case: &Case) -> Vector<D> {
+    let mut e = Vector::<D>::zeros();
+    e[0] = case.column.length;
+    if D == 3 {
+        e[1] = case.column.width.expect("validated");
+    }
+    e[D - 1] = case.column.height;
+    e
+}
+
+/// Calls `f` at every cell centre `(k + 1/2) dx` of the lattice over `[lo, hi)`.
+fn lattice<const D: usize>(lo: Vector<D>, hi: Vector<D>, dx: Real, mut f: impl FnMut(Vector<D>)) {
+    let mut n = [0usize; D];
+    for a in 0..D {
+        n[a] = ((hi[a] - lo[a]) / dx - 1e-9).ceil().max(0.0) as usize;
+    }
+    if n.contains(&0) {
+        return;
+    }
+    let mut k = [0usize; D];
+    loop {
+        f(Vector::<D>::from_fn(|a, _| lo[a] + (k[a] as Real + 0.5) * dx));
+        let mut a = 0;
+        loop {
+            if a == D {
+                return;
+            }
+            k[a] += 1;
+            if k[a] < n[a] {
+                break;
+            }
+            k[a] = 0;
+            a += 1;
+        }
+    }
+}
+
+/// The soil column, at rest, with the case's initial stress:
+/// geostatic `sigma_v = -rho g (H - z)`, `sigma_h = K0 sigma_v` (both horizontal
+/// and the out-of-plane components), or zero.
+pub fn soil<const D: usize>(case: &Case) -> Soil<D> {
+    let dx = case.resolution.dx;
+    let m = &case.material;
+    let mass = m.density * dx.powi(D as i32);
+    let k0 = case.initial_stress.k0.expect("resolved");
+    let g = case.numerics.gravity;
+    let h = case.column.height;
+    let mut soil = Soil::default();
+    lattice(Vector::<D>::zeros(), column::<D>(case), dx, |x| {
+        let sigma = match case.initial_stress.state {
+            InitialState::Geostatic => {
+                let sv = -m.density * g * (h - x[D - 1]);
+                let mut s = Tensor3::from_diagonal_element(k0 * sv);
+                s[(D - 1, D - 1)] = sv;
+                s
+            }
+            InitialState::Zero => Tensor3::zeros(),
+        };
+        soil.push(x, m.density, mass, sigma, 0);
+    });
+    soil
+}
+
+/// Boundary particles: every lattice point of the box grown by `layers`
+/// spacings (open at the top) that lies outside the interior. The normal of
+/// each points to the nearest interior point (floor: +z, walls: inwards,
+/// edges and corners: diagonal).
+pub fn walls<const D: usize>(case: &Case) -> Walls<D> {
+    let dx = case.resolution.dx;
+    let pad = case.boundary.layers.expect("resolved") as Real * dx;
+    let inner = interior::<D>(case);
+    let lo = Vector::<D>::repeat(-pad);
+    let mut hi = inner + Vector::<D>::repeat(pad);
+    hi[D - 1] = inner[D - 1];
+    let mut walls = Walls {
+        volume: dx.powi(D as i32),
+        ..Default::default()
+    };
+    lattice(lo, hi, dx, |x| {
+        let nearest = Vector::<D>::from_fn(|a, _| x[a].clamp(0.0, inner[a]));
+        let d = nearest - x;
+        if d.norm() > 0.0 {
+            walls.x.push(x);
+            walls.normal.push(d.normalize());
+        }
+    });
+    walls
+}
+
+/// The box a soil particle must stay in: the tank grown by the boundary layers,
+/// twice as tall as the walls; leaving it means the run has diverged.
+pub fn domain_box<const D: usize>(case: &Case) -> (Vector<D>, Vector<D>) {
+    let pad = case.boundary.layers.expect("resolved") as Real * case.resolution.dx;
+    let inner = interior::<D>(case);
+    let lo = Vector::<D>::repeat(-pad);
+    let mut hi = inner + Vector::<D>::repeat(pad);
+    hi[D - 1] = 2.0 * inner[D - 1].max(case.column.height) + pad;
+    (lo, hi)
+}

@@ -1,0 +1,444 @@
+//! Case files: the TOML schema, `--set` overrides, validation with errors that
+//! name the file, the key and what was expected.
+//!
+//! Every key is documented in `docs/case-reference.md`.
+
+pub mod geometry;
+
+use crate::kernel::KernelKind;
+use crate::material::{DpFit, MaterialParams};
+use crate::physics::{ArtificialStress, WallCondition};
+use crate::space::Real;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// A bad case: one line naming the file, the key and what was expected.
+#[derive(Debug, thiserror::Error)]
+#[error("{file}: {message}")]
+pub struct CaseError {
+    pub file: String,
+    pub message: String,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    /// Case name; the default output folder is `out/<name>/`.
+    pub name: String,
+    /// 2 (plane strain in the x-z plane) or 3.
+    pub dimension: usize,
+    pub resolution: Resolution,
+    pub time: TimeSettings,
+    #[serde(default)]
+    pub numerics: Numerics,
+    pub material: MaterialParams,
+    pub column: Column,
+    pub domain: Domain,
+    #[serde(default)]
+    pub boundary: BoundarySettings,
+    #[serde(default)]
+    pub initial_stress: InitialStress,
+    /// Parameter changes at given times, applied in time order.
+    #[serde(default)]
+    pub stages: Vec<Stage>,
+    #[serde(default)]
+    pub output: OutputSettings,
+    /// Measured data to compare the final state with.
+    #[serde(default)]
+    pub reference: Option<Reference>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Resolution {
+    /// Initial particle spacing, m.
+    pub dx: Real,
+    /// Smoothing length over particle spacing, h/dx.
+    #[serde(default = "default_h_over_dx")]
+    pub h_over_dx: Real,
+}
+
+/// The default h/dx, chosen by the Bui et al. 2008 validation (README).
+pub fn default_h_over_dx() -> Real {
+    1.2
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSettings {
+    /// Simulated time to reach, s.
+    pub end: Real,
+    /// Courant number C of `dt <= C h/(c_s + |v|)`.
+    #[serde(default = "default_cfl")]
+    pub cfl: Real,
+    /// Factor C_f of `dt <= C_f sqrt(h/|a|)`.
+    #[serde(default = "default_force_factor")]
+    pub force_factor: Real,
+    /// Interval between frames and rows of series.csv, s.
+    #[serde(default = "default_output_interval")]
+    pub output_interval: Real,
+}
+
+fn default_cfl() -> Real {
+    0.2
+}
+fn default_force_factor() -> Real {
+    0.25
+}
+fn default_output_interval() -> Real {
+    0.05
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Numerics {
+    #[serde(default)]
+    pub kernel: KernelKind,
+    #[serde(default)]
+    pub artificial_stress: ArtificialStress,
+    /// Drucker-Prager fit; plane_strain in 2D and compression_cone in 3D when absent.
+    #[serde(default)]
+    pub dp_fit: Option<DpFit>,
+    /// Gravitational acceleration, m/s^2, along -z.
+    #[serde(default = "default_gravity")]
+    pub gravity: Real,
+}
+
+fn default_gravity() -> Real {
+    9.81
+}
+
+impl Default for Numerics {
+    fn default() -> Self {
+        Self {
+            kernel: KernelKind::default(),
+            artificial_stress: ArtificialStress::default(),
+            dp_fit: None,
+            gravity: default_gravity(),
+        }
+    }
+}
+
+/// A rectangular soil column with its left face on the wall at x = 0 and its
+/// base on the floor at z = 0.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Column {
+    pub length: Real,
+    pub height: Real,
+    /// Extent along y (3D only).
+    #[serde(default)]
+    pub width: Option<Real>,
+}
+
+/// The tank: floor from x = 0 to `length` with walls at both ends (and at
+/// y = 0 and y = width in 3D), `height` tall.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Domain {
+    pub length: Real,
+    /// Wall height, m; the column height when absent.
+    #[serde(default)]
+    pub height: Option<Real>,
+    /// Tank width along y (3D only); the column width when absent.
+    #[serde(default)]
+    pub width: Option<Real>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct BoundarySettings {
+    #[serde(default)]
+    pub condition: WallCondition,
+    /// Layers of boundary particles; enough to fill the kernel support when absent.
+    #[serde(default)]
+    pub layers: Option<usize>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum InitialState {
+    /// `sigma_v = -rho g depth`, `sigma_h = K0 sigma_v`.
+    #[default]
+    Geostatic,
+    Zero,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct InitialStress {
+    #[serde(default)]
+    pub state: InitialState,
+    /// Lateral earth pressure coefficient; Jaky's `1 - sin(phi)` when absent.
+    #[serde(default)]
+    pub k0: Option<Real>,
+}
+
+/// A change of material parameters at `time`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Stage {
+    pub time: Real,
+    pub youngs_modulus: Option<Real>,
+    pub poisson_ratio: Option<Real>,
+    pub friction_angle: Option<Real>,
+    pub cohesion: Option<Real>,
+    pub dilatancy_angle: Option<Real>,
+    pub viscosity_alpha: Option<Real>,
+}
+
+impl Stage {
+    /// The material after this stage's changes.
+    pub fn apply(&self, m: &MaterialParams) -> MaterialParams {
+        MaterialParams {
+            density: m.density,
+            youngs_modulus: self.youngs_modulus.unwrap_or(m.youngs_modulus),
+            poisson_ratio: self.poisson_ratio.unwrap_or(m.poisson_ratio),
+            friction_angle: self.friction_angle.unwrap_or(m.friction_angle),
+            cohesion: self.cohesion.unwrap_or(m.cohesion),
+            dilatancy_angle: self.dilatancy_angle.unwrap_or(m.dilatancy_angle),
+            viscosity_alpha: self.viscosity_alpha.unwrap_or(m.viscosity_alpha),
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum FrameFormat {
+    #[default]
+    Vtu,
+    Csv,
+    Both,
+    None,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSettings {
+    #[serde(default)]
+    pub frames: FrameFormat,
+}
+
+/// Measured final state (x, z in metres, no header), paths relative to the case file.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Reference {
+    /// Final free surface.
+    #[serde(default)]
+    pub surface: Option<PathBuf>,
+    /// Boundary of the region that moved.
+    #[serde(default)]
+    pub failure: Option<PathBuf>,
+    /// Displacement above which a particle counts as moved, m.
+    #[serde(default = "default_moved_threshold")]
+    pub moved_threshold: Real,
+}
+
+fn default_moved_threshold() -> Real {
+    0.002
+}
+
+impl Case {
+    /// Reads, overrides (`KEY=VALUE` by dotted path), parses, resolves and
+    /// validates a case file.
+    pub fn load(path: &Path, overrides: &[String]) -> Result<Case, CaseError> {
+        let file = path.display().to_string();
+        let err = |message: String| CaseError {
+            file: file.clone(),
+            message,
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
+        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+            let line = e
+                .span()
+                .map(|s| text[..s.start].lines().count().max(1))
+                .unwrap_or(0);
+            err(format!("line {line}: malformed TOML: {}", one_line(e.message())))
+        })?;
+        for o in overrides {
+            apply_override(&mut table, o).map_err(|m| err(format!("--set {o}: {m}")))?;
+        }
+        let mut case: Case = serde_path_to_error::deserialize(toml::Value::Table(table))
+            .map_err(|e| {
+                let key = e.path().to_string();
+                let inner = one_line(&e.into_inner().to_string());
+                if key == "." {
+                    err(inner)
+                } else {
+                    err(format!("key `{key}`: {inner}"))
+                }
+            })?;
+        case.validate().map_err(err)?;
+        case.resolve(path.parent().unwrap_or(Path::new(".")));
+        Ok(case)
+    }
+
+    /// Fills every default that depends on other keys, so that the summary
+    /// records exactly what ran.
+    fn resolve(&mut self, case_dir: &Path) {
+        self.numerics
+            .dp_fit
+            .get_or_insert(DpFit::default_for(self.dimension));
+        let support = 2.0 * self.resolution.h_over_dx;
+        self.boundary
+            .layers
+            .get_or_insert((support - 1e-9).ceil() as usize);
+        self.domain.height.get_or_insert(self.column.height);
+        if self.dimension == 3 {
+            let w = self.column.width.unwrap_or(0.0);
+            self.domain.width.get_or_insert(w);
+        }
+        let phi = self.material.friction_angle.to_radians();
+        self.initial_stress.k0.get_or_insert(1.0 - phi.sin());
+        self.stages
+            .sort_by(|a, b| a.time.partial_cmp(&b.time).unwrap());
+        if let Some(r) = &mut self.reference {
+            for p in [&mut r.surface, &mut r.failure].into_iter().flatten() {
+                if p.is_relative() {
+                    *p = case_dir.join(&*p);
+                }
+            }
+        }
+    }
+
+    /// Range checks of every value; the message names the key and the expected range.
+    fn validate(&self) -> Result<(), String> {
+        let mut checks: Vec<(String, Real, Range)> = [
+            ("resolution.dx", self.resolution.dx, Range::Positive),
+            ("resolution.h_over_dx", self.resolution.h_over_dx, Range::Closed(0.5, 3.0)),
+            ("time.end", self.time.end, Range::Positive),
+            ("time.cfl", self.time.cfl, Range::OpenClosed(0.0, 1.0)),
+            ("time.force_factor", self.time.force_factor, Range::OpenClosed(0.0, 1.0)),
+            ("time.output_interval", self.time.output_interval, Range::Positive),
+            ("numerics.gravity", self.numerics.gravity, Range::NonNegative),
+            ("numerics.artificial_stress.epsilon", self.numerics.artificial_stress.epsilon, Range::NonNegative),
+            ("numerics.artificial_stress.n", self.numerics.artificial_stress.n, Range::Positive),
+            ("column.length", self.column.length, Range::Positive),
+            ("column.height", self.column.height, Range::Positive),
+            ("domain.length", self.domain.length, Range::AtLeast(self.column.length)),
+        ]
+        .into_iter()
+        .map(|(k, v, r)| (k.to_string(), v, r))
+        .collect();
+        checks.extend(material_checks("material", &self.material));
+        let staged: Vec<(String, MaterialParams)> = self
+            .stages
+            .iter()
+            .enumerate()
+            .map(|(k, s)| (format!("stages[{k}]"), s.apply(&self.material)))
+            .collect();
+        for (k, s) in self.stages.iter().enumerate() {
+            checks.push((format!("stages[{k}].time"), s.time, Range::NonNegative));
+        }
+        for (prefix, m) in &staged {
+            checks.extend(material_checks(prefix, m));
+        }
+        if let Some(h) = self.domain.height {
+            checks.push(("domain.height".into(), h, Range::Positive));
+        }
+        if let Some(r) = &self.reference {
+            checks.push(("reference.moved_threshold".into(), r.moved_threshold, Range::Positive));
+        }
+        match self.dimension {
+            2 => {
+                if self.column.width.is_some() || self.domain.width.is_some() {
+                    return Err("key `column.width` / `domain.width`: only for dimension = 3".into());
+                }
+            }
+            3 => {
+                let w = self
+                    .column
+                    .width
+                    .ok_or("key `column.width`: missing, expected the column's extent along y in m for dimension = 3")?;
+                checks.push(("column.width".into(), w, Range::Positive));
+                if let Some(dw) = self.domain.width {
+                    checks.push(("domain.width".into(), dw, Range::AtLeast(w)));
+                }
+            }
+            d => return Err(format!("key `dimension` = {d}: expected 2 or 3")),
+        }
+        for (key, value, range) in checks {
+            range.check(&key, value)?;
+        }
+        if self.column.length < self.resolution.dx || self.column.height < self.resolution.dx {
+            return Err(format!(
+                "key `resolution.dx` = {}: expected at most the column's length and height",
+                self.resolution.dx
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn material_checks(prefix: &str, m: &MaterialParams) -> Vec<(String, Real, Range)> {
+    let k = |name: &str| format!("{prefix}.{name}");
+    vec![
+        (k("density"), m.density, Range::Positive),
+        (k("youngs_modulus"), m.youngs_modulus, Range::Positive),
+        (k("poisson_ratio"), m.poisson_ratio, Range::ClosedOpen(0.0, 0.5)),
+        (k("friction_angle"), m.friction_angle, Range::ClosedOpen(0.0, 90.0)),
+        (k("cohesion"), m.cohesion, Range::NonNegative),
+        (k("dilatancy_angle"), m.dilatancy_angle, Range::Closed(0.0, m.friction_angle)),
+        (k("viscosity_alpha"), m.viscosity_alpha, Range::NonNegative),
+    ]
+}
+
+enum Range {
+    Positive,
+    NonNegative,
+    AtLeast(Real),
+    Closed(Real, Real),
+    ClosedOpen(Real, Real),
+    OpenClosed(Real, Real),
+}
+
+impl Range {
+    fn check(&self, key: &str, v: Real) -> Result<(), String> {
+        let (ok, expected) = match *self {
+            Range::Positive => (v > 0.0, "a number > 0".to_string()),
+            Range::NonNegative => (v >= 0.0, "a number >= 0".to_string()),
+            Range::AtLeast(a) => (v >= a, format!("a number >= {a}")),
+            Range::Closed(a, b) => (v >= a && v <= b, format!("a number in [{a}, {b}]")),
+            Range::ClosedOpen(a, b) => (v >= a && v < b, format!("a number in [{a}, {b})")),
+            Range::OpenClosed(a, b) => (v > a && v <= b, format!("a number in ({a}, {b}]")),
+        };
+        if ok && v.is_finite() {
+            Ok(())
+        } else {
+            Err(format!("key `{key}` = {v}: expected {expected}"))
+        }
+    }
+}
+
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// Sets `KEY=VALUE` in the table; VALUE is read as a TOML value (a bare word
+/// that is not one becomes a string).
+fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), String> {
+    let (key, raw) = assignment
+        .split_once('=')
+        .ok_or("expected KEY=VALUE")?;
+    let key = key.trim();
+    let raw = raw.trim();
+    let value = format!("v = {raw}")
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(raw.to_string()));
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err("expected a dotted key such as resolution.dx".into());
+    }
+    let mut node = table;
+    for p in &parts[..parts.len() - 1] {
+        node = node
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .ok_or_else(|| format!("`{p}` is not a table"))?;
+    }
+    node.insert(parts[parts.len() - 1].to_string(), value);
+    Ok(())
+}

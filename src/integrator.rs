@@ -1,0 +1,163 @@
+//! Time stepping: explicit, second order (PHYSICS.md section 8).
+//!
+//! A symplectic midpoint scheme (the "symplectic" integrator of DualSPHysics,
+//! Monaghan 2005) advancing velocity, position, density and stress together:
+//!
+//! ```text
+//! y_h     = y_n + dt/2 f(y_n)                 (half step, all fields)
+//! v_{n+1} = v_n + dt a(y_h);   rho, sigma likewise with their rates at y_h
+//! x_{n+1} = x_n + dt (v_n + v_{n+1}) / 2
+//! ```
+//!
+//! After each stress update the stress is returned to the admissible region
+//! (tension cracking, then the return to the yield surface). The time step is
+//! `dt = min(C h/(c_s + |v_i|), C_f sqrt(h/|a_i|))` over the soil, from the
+//! rates at the start of the step, and never steps past a stage time.
+
+use crate::particles::Soil;
+use crate::physics::Rate;
+use crate::simulation::Simulation;
+use crate::space::Real;
+use rayon::prelude::*;
+
+/// Why a run stopped early.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("{0}")]
+pub struct Diverged(pub String);
+
+impl<const D: usize> Simulation<D> {
+    /// Fills `self.rates` for the state in `which` (the current or the scratch state).
+    fn evaluate(&mut self, scratch: bool) {
+        let state = if scratch { &self.scratch } else { &self.soil };
+        self.soil_cells.build(&state.x);
+        let mut rates = std::mem::take(&mut self.rates);
+        let mut art = std::mem::take(&mut self.art);
+        let model = self.model();
+        let state = if scratch { &self.scratch } else { &self.soil };
+        model.rates(state, &self.walls, &self.soil_cells, &self.wall_cells, &mut art, &mut rates);
+        self.rates = rates;
+        self.art = art;
+    }
+
+    /// The stable time step for the current rates (PHYSICS.md section 8).
+    pub fn stable_dt(&self) -> Real {
+        let h = self.kernel.h();
+        let cfl = self.case.time.cfl;
+        let cf = self.case.time.force_factor;
+        let soil = &self.soil;
+        (0..soil.len())
+            .into_par_iter()
+            .map(|i| {
+                let c = self.materials[soil.material[i] as usize].sound_speed;
+                let by_speed = cfl * h / (c + soil.v[i].norm());
+                let a = self.rates[i].acc.norm();
+                let by_force = if a > 0.0 { cf * (h / a).sqrt() } else { Real::INFINITY };
+                by_speed.min(by_force)
+            })
+            .reduce(|| Real::INFINITY, Real::min)
+    }
+
+    /// Advances one time step. On divergence the state is left at the last
+    /// good step and the reason is returned.
+    pub fn step(&mut self) -> Result<(), Diverged> {
+        self.apply_stages();
+        self.evaluate(false);
+        let mut dt = self.stable_dt();
+        if let Some(ts) = self.next_stage_time() {
+            if ts > self.time {
+                dt = dt.min(ts - self.time);
+            }
+        }
+        dt = dt.min(self.case.time.end - self.time).max(Real::MIN_POSITIVE);
+        if !dt.is_finite() {
+            return Err(Diverged(format!("time step is {dt} at t = {}", self.time)));
+        }
+        advance(&self.soil, &mut self.scratch, &self.rates, &self.materials, dt, Substep::Half);
+        self.evaluate(true);
+        advance(&self.soil, &mut self.scratch, &self.rates, &self.materials, dt, Substep::Full);
+        self.check(&self.scratch)?;
+        std::mem::swap(&mut self.soil, &mut self.scratch);
+        self.time += dt;
+        self.steps += 1;
+        self.dt = dt;
+        Ok(())
+    }
+
+    /// Every soil particle finite and inside the domain box.
+    fn check(&self, s: &Soil<D>) -> Result<(), Diverged> {
+        let bad = (0..s.len()).into_par_iter().find_first(|&i| {
+            let finite = s.x[i].iter().chain(s.v[i].iter()).all(|c| c.is_finite())
+                && s.rho[i].is_finite()
+                && s.sigma[i].iter().all(|c| c.is_finite());
+            let inside = (0..D).all(|a| s.x[i][a] >= self.lo[a] && s.x[i][a] <= self.hi[a]);
+            !(finite && inside) || s.rho[i] <= 0.0
+        });
+        match bad {
+            None => Ok(()),
+            Some(i) => {
+                let what = if s.x[i].iter().all(|c| c.is_finite()) && s.rho[i] > 0.0 {
+                    "left the domain"
+                } else {
+                    "has a non-finite or non-positive state"
+                };
+                Err(Diverged(format!(
+                    "soil particle {i} {what} during step {} at t = {:.6} s (x = {:?}, v = {:?}, rho = {}); \
+                     try a smaller time.cfl or a larger numerics.artificial_stress.epsilon",
+                    self.steps + 1,
+                    self.time,
+                    s.x[i].as_slice(),
+                    s.v[i].as_slice(),
+                    s.rho[i]
+                )))
+            }
+        }
+    }
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Substep {
+    /// `y_h = y_n + dt/2 f(y_n)`, positions with the old velocity.
+    Half,
+    /// `y_{n+1} = y_n + dt f(y_h)`, positions with the mean of old and new
+    /// velocities; the plastic strain accumulates `dt lambda_dot / sqrt(3)`
+    /// (`sqrt(2/3 e_p:e_p)` with `e_p = lambda_dot s/(2 sqrt(J2))`).
+    Full,
+}
+
+/// `out = from + dt * rates` for every advanced field.
+fn advance<const D: usize>(
+    from: &Soil<D>,
+    out: &mut Soil<D>,
+    rates: &[Rate<D>],
+    materials: &[crate::material::DruckerPrager],
+    dt: Real,
+    substep: Substep,
+) {
+    let full = substep == Substep::Full;
+    let dt = if full { dt } else { 0.5 * dt };
+    let inv_sqrt3 = 1.0 / (3.0 as Real).sqrt();
+    (
+        out.x.par_iter_mut(),
+        out.v.par_iter_mut(),
+        out.rho.par_iter_mut(),
+        out.sigma.par_iter_mut(),
+        out.adps.par_iter_mut(),
+    )
+        .into_par_iter()
+        .enumerate()
+        .for_each(|(i, (x, v, rho, sigma, adps))| {
+            let r = &rates[i];
+            let v_new = from.v[i] + r.acc * dt;
+            *x = from.x[i]
+                + if full {
+                    (from.v[i] + v_new) * (0.5 * dt)
+                } else {
+                    from.v[i] * dt
+                };
+            *v = v_new;
+            *rho = from.rho[i] + r.drho * dt;
+            let m = &materials[from.material[i] as usize];
+            *sigma = m.admissible(&(from.sigma[i] + r.dsigma * dt));
+            *adps = from.adps[i] + if full { r.dlambda * dt * inv_sqrt3 } else { 0.0 };
+        });
+}

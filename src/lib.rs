@@ -1,0 +1,22 @@
+//! talus: smoothed particle hydrodynamics of granular flows and landslides,
+//! with the viscous elasto-plastic model of Zhang et al. (Drucker-Prager
+//! solid regime, artificial-viscosity liquid regime, artificial stress,
+//! Yang-Liu kernel). See `shared/PHYSICS.md` for the equations.
+//!
+//! Data flows one way: a `case::Case` (TOML) builds a
+//! `simulation::Simulation` (particles), the `integrator` advances it with
+//! the pair sums of `physics` and the stress update of `material`, and
+//! `run` writes the `output` files.
+
+pub mod case;
+pub mod integrator;
+pub mod kernel;
+pub mod material;
+pub mod measure;
+pub mod neighbours;
+pub mod output;
+pub mod particles;
+pub mod physics;
+pub mod run;
+pub mod simulation;
+pub mod space;

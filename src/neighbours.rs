@@ -1,0 +1,165 @@
+//! Neighbour search: a cell-linked list over a uniform grid.
+//!
+//! The grid covers a fixed box (the case's domain plus a margin) with cells of
+//! the kernel support, so all neighbours of a particle lie in its own and the
+//! `3^D - 1` surrounding cells. Particles are bucketed by a counting sort
+//! (two passes, no allocation after the first build). A particle outside the
+//! box is clamped into an edge cell: the pairs it then meets are farther than
+//! the support and the kernel is zero there, so the sums stay exact; leaving
+//! the domain is detected and reported by the simulation.
+
+use crate::space::{Real, Vector};
+
+pub struct CellList<const D: usize> {
+    origin: Vector<D>,
+    inv_cell: Real,
+    dims: [usize; D],
+    /// `cell_start[c]..cell_start[c + 1]` indexes `sorted` for cell c.
+    cell_start: Vec<u32>,
+    /// Particle indices ordered by cell (stable: by index within a cell).
+    sorted: Vec<u32>,
+    cell_of: Vec<u32>,
+}
+
+impl<const D: usize> CellList<D> {
+    /// A grid over `[lo, hi]` with cells no smaller than `cell_size`.
+    pub fn new(lo: Vector<D>, hi: Vector<D>, cell_size: Real) -> Self {
+        let mut dims = [1usize; D];
+        for (a, d) in dims.iter_mut().enumerate() {
+            *d = (((hi[a] - lo[a]) / cell_size).ceil() as usize).max(1);
+        }
+        let n_cells: usize = dims.iter().product();
+        Self {
+            origin: lo,
+            inv_cell: 1.0 / cell_size,
+            dims,
+            cell_start: vec![0; n_cells + 1],
+            sorted: Vec::new(),
+            cell_of: Vec::new(),
+        }
+    }
+
+    #[inline]
+    fn coords(&self, x: &Vector<D>) -> [usize; D] {
+        let mut c = [0usize; D];
+        for a in 0..D {
+            let f = ((x[a] - self.origin[a]) * self.inv_cell).floor();
+            c[a] = (f.max(0.0) as usize).min(self.dims[a] - 1);
+        }
+        c
+    }
+
+    #[inline]
+    fn linear(&self, c: &[usize; D]) -> usize {
+        let mut idx = 0;
+        for a in (0..D).rev() {
+            idx = idx * self.dims[a] + c[a];
+        }
+        idx
+    }
+
+    /// Buckets `positions` by cell (counting sort).
+    pub fn build(&mut self, positions: &[Vector<D>]) {
+        let n = positions.len();
+        self.cell_of.resize(n, 0);
+        self.sorted.resize(n, 0);
+        self.cell_start.iter_mut().for_each(|s| *s = 0);
+        for (i, x) in positions.iter().enumerate() {
+            let c = self.linear(&self.coords(x)) as u32;
+            self.cell_of[i] = c;
+            self.cell_start[c as usize + 1] += 1;
+        }
+        for c in 1..self.cell_start.len() {
+            self.cell_start[c] += self.cell_start[c - 1];
+        }
+        // Fill with a moving cursor per cell; `cell_start` is restored after.
+        for i in 0..n {
+            let c = self.cell_of[i] as usize;
+            self.sorted[self.cell_start[c] as usize] = i as u32;
+            self.cell_start[c] += 1;
+        }
+        for c in (1..self.cell_start.len()).rev() {
+            self.cell_start[c] = self.cell_start[c - 1];
+        }
+        self.cell_start[0] = 0;
+    }
+
+    /// Calls `f(j)` for every particle in the cells around `x` (a superset of
+    /// those within one cell size), in a fixed order.
+    #[inline]
+    pub fn for_each_candidate(&self, x: &Vector<D>, mut f: impl FnMut(usize)) {
+        let c = self.coords(x);
+        let mut lo = [0usize; D];
+        let mut hi = [0usize; D];
+        for a in 0..D {
+            lo[a] = c[a].saturating_sub(1);
+            hi[a] = (c[a] + 1).min(self.dims[a] - 1);
+        }
+        // Odometer over the neighbour block; the innermost axis 0 is contiguous.
+        let mut k = lo;
+        loop {
+            let first = self.linear(&k);
+            let last = first + (hi[0] - lo[0]);
+            let start = self.cell_start[first] as usize;
+            let end = self.cell_start[last + 1] as usize;
+            for &j in &self.sorted[start..end] {
+                f(j as usize);
+            }
+            let mut a = 1;
+            loop {
+                if a >= D {
+                    return;
+                }
+                if k[a] < hi[a] {
+                    k[a] += 1;
+                    break;
+                }
+                k[a] = lo[a];
+                a += 1;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finds_exactly_the_brute_force_neighbours() {
+        let mut seed: u64 = 7;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+            (seed >> 11) as Real / (1u64 << 53) as Real
+        };
+        let pts: Vec<Vector<3>> = (0..2000)
+            .map(|_| Vector::<3>::new(rnd(), rnd() * 0.5, rnd() * 0.3))
+            .collect();
+        let radius = 0.07;
+        let mut cl = CellList::new(Vector::<3>::zeros(), Vector::<3>::new(1.0, 0.5, 0.3), radius);
+        cl.build(&pts);
+        for (i, xi) in pts.iter().enumerate().step_by(37) {
+            let mut found = Vec::new();
+            cl.for_each_candidate(xi, |j| {
+                if (xi - pts[j]).norm() < radius {
+                    found.push(j)
+                }
+            });
+            found.sort();
+            let brute: Vec<usize> = (0..pts.len())
+                .filter(|&j| (xi - pts[j]).norm() < radius)
+                .collect();
+            assert_eq!(found, brute, "particle {i}");
+        }
+    }
+
+    #[test]
+    fn particles_outside_the_box_are_clamped_not_lost() {
+        let pts = vec![Vector::<2>::new(-5.0, 0.5), Vector::<2>::new(0.05, 0.5)];
+        let mut cl = CellList::new(Vector::<2>::zeros(), Vector::<2>::new(1.0, 1.0), 0.1);
+        cl.build(&pts);
+        let mut seen = Vec::new();
+        cl.for_each_candidate(&pts[1], |j| seen.push(j));
+        assert_eq!(seen.len(), 2);
+    }
+}

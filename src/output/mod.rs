@@ -1,0 +1,87 @@
+//! Everything a run writes into its folder (DESIGN.md "Outputs"): frames
+//! (`frames/*.vtu` + `frames.pvd`, or CSV), `series.csv`, `final.csv`,
+//! `summary.json`, and the profile plot. Every file is written atomically:
+//! to a temporary name in the same folder, then renamed.
+
+pub mod csv;
+pub mod plot;
+pub mod summary;
+pub mod vtk;
+
+use crate::particles::{Soil, Walls};
+use crate::space::{Real, Tensor3, Vector};
+use std::io::Write;
+use std::path::Path;
+
+/// Writes `path` through `fill`, then renames it into place.
+pub fn atomic_write(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    let tmp = path.with_extension(format!(
+        "{}.tmp",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("")
+    ));
+    {
+        let file = std::fs::File::create(&tmp)?;
+        let mut w = std::io::BufWriter::new(file);
+        fill(&mut w)?;
+        w.flush()?;
+        w.get_ref().sync_all()?;
+    }
+    std::fs::rename(&tmp, path)
+}
+
+/// The physical (x, y, z) of a simulation vector: in 2D the plane is x-z and y = 0.
+pub fn xyz<const D: usize>(v: &Vector<D>) -> [Real; 3] {
+    if D == 2 { [v[0], 0.0, v[1]] } else { [v[0], v[1], v[2]] }
+}
+
+/// Stress components in the order `sxx, syy, szz, sxy, sxz, syz`. In 2D the
+/// solver's axes are (x, z, y): y is the out-of-plane direction, whose normal
+/// stress `syy` is the plane-strain out-of-plane stress and whose shears are 0.
+pub fn stress6<const D: usize>(s: &Tensor3) -> [Real; 6] {
+    let (x, y, z) = if D == 2 { (0, 2, 1) } else { (0, 1, 2) };
+    [s[(x, x)], s[(y, y)], s[(z, z)], s[(x, y)], s[(x, z)], s[(y, z)]]
+}
+
+/// One particle as the output files see it.
+pub struct Row {
+    pub x: [Real; 3],
+    pub v: [Real; 3],
+    pub rho: Real,
+    pub p: Real,
+    pub s: [Real; 6],
+    pub adps: Real,
+    pub material: u16,
+    pub soil: bool,
+}
+
+/// Soil particles then boundary particles (at rest, reference density, no stress).
+pub fn rows<'a, const D: usize>(
+    soil: &'a Soil<D>,
+    walls: &'a Walls<D>,
+    wall_density: Real,
+) -> impl Iterator<Item = Row> + 'a {
+    let s = (0..soil.len()).map(move |i| Row {
+        x: xyz(&soil.x[i]),
+        v: xyz(&soil.v[i]),
+        rho: soil.rho[i],
+        p: -soil.sigma[i].trace() / 3.0,
+        s: stress6::<D>(&soil.sigma[i]),
+        adps: soil.adps[i],
+        material: soil.material[i],
+        soil: true,
+    });
+    let w = walls.x.iter().map(move |x| Row {
+        x: xyz(x),
+        v: [0.0; 3],
+        rho: wall_density,
+        p: 0.0,
+        s: [0.0; 6],
+        adps: 0.0,
+        material: 0,
+        soil: false,
+    });
+    s.chain(w)
+}

@@ -1,0 +1,50 @@
+//! `summary.json`: what ran, how fast, how it ended, and its headline results.
+
+use super::atomic_write;
+use crate::case::Case;
+use crate::measure::Headline;
+use crate::space::Real;
+use serde::Serialize;
+use std::path::Path;
+
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    Completed,
+    Diverged,
+    Interrupted,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Particles {
+    pub soil: usize,
+    pub boundary: usize,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    pub case: String,
+    pub dimension: usize,
+    pub particles: Particles,
+    pub steps: u64,
+    pub simulated_time_s: Real,
+    pub wall_seconds: Real,
+    /// Soil particle-steps per wall second.
+    pub particle_steps_per_second: Real,
+    pub threads: usize,
+    pub status: Status,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub diagnosis: Option<String>,
+    pub smoothing_length_m: Real,
+    pub last_dt_s: Real,
+    pub headline: Headline,
+    /// The case with every default filled in: exactly what ran.
+    pub settings: Case,
+}
+
+impl Summary {
+    pub fn write(&self, path: &Path) -> std::io::Result<()> {
+        let json = serde_json::to_string_pretty(self).expect("summary serialises");
+        atomic_write(path, |w| w.write_all(json.as_bytes()))
+    }
+}

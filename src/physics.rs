@@ -1,0 +1,226 @@
+//! The SPH pair sums (PHYSICS.md sections 1, 4, 5; paper Eq. 12-18), all in one
+//! pass over each soil particle's neighbours (gather: each particle writes
+//! only its own rates, so results do not depend on the thread count).
+//!
+//! - Continuity: `drho_i/dt = sum_j m_j v_ij . grad_i W_ij`.
+//! - Velocity gradient: `L_i = sum_j (m_j/rho_j) (v_j - v_i) (x) grad_i W_ij`.
+//! - Momentum: `dv_i/dt = sum_j m_j [(sigma_i + sigma_j)/(rho_i rho_j) - Pi_ij I
+//!   + F_ij^n (R_i + R_j)] . grad_i W_ij + g`.
+//!
+//! Boundary particles (Bui et al. 2008 style, as PHYSICS.md section 6 suggests):
+//! in each soil-wall pair the wall side takes the soil particle's own density,
+//! stress and artificial stress (`rho_j = rho_i`, `sigma_j = sigma_i`,
+//! `R_j = R_i`), its mass is `rho_i dx^D`, and its velocity is the mirror image
+//! of the soil's: `v_j = -v_i` (no slip) or `v_j = v_i - 2 (v_i . n) n` (free
+//! slip, only the normal part mirrored).
+
+use crate::kernel::Kernel;
+use crate::material::DruckerPrager;
+use crate::neighbours::CellList;
+use crate::particles::{Soil, Walls};
+use crate::space::{Matrix, Real, Tensor3, Vector, embed, in_plane, symmetric_eigen};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Velocity condition on walls and floors.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum WallCondition {
+    #[default]
+    NoSlip,
+    FreeSlip,
+}
+
+/// Artificial stress against the tensile instability (Gray, Monaghan & Swift 2001).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArtificialStress {
+    /// epsilon of `R = -epsilon sigma'/rho^2` on positive principal stresses.
+    pub epsilon: Real,
+    /// Exponent n of `F_ij^n`, `F_ij = W(r_ij)/W(dx)`.
+    pub n: Real,
+}
+
+impl Default for ArtificialStress {
+    fn default() -> Self {
+        Self {
+            epsilon: 0.3,
+            n: 2.55,
+        }
+    }
+}
+
+/// Everything the pair sums need besides the particles.
+pub struct Model<'a, const D: usize> {
+    pub kernel: Kernel,
+    pub materials: &'a [DruckerPrager],
+    pub gravity: Vector<D>,
+    pub artificial_stress: ArtificialStress,
+    /// `1/W(dx)` for the artificial-stress factor F_ij.
+    pub inv_w_dx: Real,
+    pub wall: WallCondition,
+}
+
+/// The time derivatives of one soil particle.
+#[derive(Clone, Copy, Debug)]
+pub struct Rate<const D: usize> {
+    pub drho: Real,
+    pub acc: Vector<D>,
+    pub dsigma: Tensor3,
+    /// Plastic multiplier rate (for the accumulated plastic strain).
+    pub dlambda: Real,
+}
+
+impl<const D: usize> Default for Rate<D> {
+    fn default() -> Self {
+        Self {
+            drho: 0.0,
+            acc: Vector::<D>::zeros(),
+            dsigma: Tensor3::zeros(),
+            dlambda: 0.0,
+        }
+    }
+}
+
+/// One side of a pair, as the pair function sees it.
+struct Side<const D: usize> {
+    v: Vector<D>,
+    rho: Real,
+    mass: Real,
+    sigma: Matrix<D>,
+    art: Matrix<D>,
+    sound_speed: Real,
+    alpha: Real,
+}
+
+/// Running sums of particle i over its neighbours.
+struct Sums<const D: usize> {
+    drho: Real,
+    acc: Vector<D>,
+    grad_v: Matrix<D>,
+}
+
+/// Artificial stress of Eq. 18: diagonalise the in-plane stress,
+/// `R'_kk = -epsilon eta_k / rho^2` for `eta_k > 0`, rotate back.
+pub fn artificial_stress<const D: usize>(sigma: &Tensor3, rho: Real, epsilon: Real) -> Matrix<D> {
+    let s = in_plane::<D>(sigma);
+    // All eigenvalues are <= 0 when every Gershgorin disc lies left of zero:
+    // the common compressed state costs no decomposition.
+    let compressed = (0..D).all(|r| s[(r, r)] + (0..D).filter(|&c| c != r).map(|c| s[(r, c)].abs()).sum::<Real>() <= 0.0);
+    if compressed || epsilon == 0.0 {
+        return Matrix::<D>::zeros();
+    }
+    let (eta, q) = symmetric_eigen(&s);
+    let r = eta.map(|e| if e > 0.0 { -epsilon * e / (rho * rho) } else { 0.0 });
+    q * Matrix::<D>::from_diagonal(&r) * q.transpose()
+}
+
+impl<const D: usize> Model<'_, D> {
+    /// Adds the contribution of neighbour j at `x_ij = x_i - x_j` to i's sums.
+    #[inline]
+    fn interact(&self, xij: &Vector<D>, i: &Side<D>, j: &Side<D>, sums: &mut Sums<D>) {
+        let r2 = xij.norm_squared();
+        let support = self.kernel.support();
+        if r2 >= support * support || r2 == 0.0 {
+            return;
+        }
+        let r = r2.sqrt();
+        let grad = xij * (self.kernel.dw(r) / r);
+        let vij = i.v - j.v;
+        sums.drho += j.mass * vij.dot(&grad);
+        sums.grad_v -= (vij * (j.mass / j.rho)) * grad.transpose();
+        let mut bracket = (i.sigma + j.sigma) / (i.rho * j.rho);
+        let vx = vij.dot(xij);
+        if vx < 0.0 {
+            let h = self.kernel.h();
+            let mu = h * vx / (r2 + 0.01 * h * h);
+            let alpha = 0.5 * (i.alpha + j.alpha);
+            let pi = -alpha * 0.5 * (i.sound_speed + j.sound_speed) * mu / (0.5 * (i.rho + j.rho));
+            for d in 0..D {
+                bracket[(d, d)] -= pi;
+            }
+        }
+        if self.artificial_stress.epsilon != 0.0 {
+            let f = self.kernel.w(r) * self.inv_w_dx;
+            bracket += (i.art + j.art) * f.powf(self.artificial_stress.n);
+        }
+        sums.acc += bracket * grad * j.mass;
+    }
+
+    /// The mirrored velocity a wall particle with normal `n` shows to velocity `v`.
+    #[inline]
+    fn wall_velocity(&self, v: &Vector<D>, n: &Vector<D>) -> Vector<D> {
+        match self.wall {
+            WallCondition::NoSlip => -v,
+            WallCondition::FreeSlip => v - n * (2.0 * v.dot(n)),
+        }
+    }
+
+    /// Computes every soil particle's rates at the current state. `soil_cells`
+    /// must have been built over `soil.x`; `art` is scratch space.
+    pub fn rates(
+        &self,
+        soil: &Soil<D>,
+        walls: &Walls<D>,
+        soil_cells: &CellList<D>,
+        wall_cells: &CellList<D>,
+        art: &mut Vec<Matrix<D>>,
+        out: &mut [Rate<D>],
+    ) {
+        let eps = self.artificial_stress.epsilon;
+        art.resize(soil.len(), Matrix::<D>::zeros());
+        art.par_iter_mut()
+            .zip(soil.sigma.par_iter().zip(soil.rho.par_iter()))
+            .for_each(|(a, (s, &rho))| *a = artificial_stress::<D>(s, rho, eps));
+        let art = &*art;
+        let side = |j: usize| {
+            let m = &self.materials[soil.material[j] as usize];
+            Side {
+                v: soil.v[j],
+                rho: soil.rho[j],
+                mass: soil.mass[j],
+                sigma: in_plane::<D>(&soil.sigma[j]),
+                art: art[j],
+                sound_speed: m.sound_speed,
+                alpha: m.viscosity_alpha,
+            }
+        };
+        out.par_iter_mut().enumerate().for_each(|(i, rate)| {
+            let me = side(i);
+            let xi = soil.x[i];
+            let mut sums = Sums {
+                drho: 0.0,
+                acc: Vector::<D>::zeros(),
+                grad_v: Matrix::<D>::zeros(),
+            };
+            soil_cells.for_each_candidate(&xi, |j| {
+                if j != i {
+                    self.interact(&(xi - soil.x[j]), &me, &side(j), &mut sums);
+                }
+            });
+            wall_cells.for_each_candidate(&xi, |j| {
+                let image = Side {
+                    v: self.wall_velocity(&me.v, &walls.normal[j]),
+                    mass: me.rho * walls.volume,
+                    ..me
+                };
+                self.interact(&(xi - walls.x[j]), &me, &image, &mut sums);
+            });
+            let material = &self.materials[soil.material[i] as usize];
+            let (dsigma, dlambda) = material.stress_rate(&soil.sigma[i], &embed(&sums.grad_v));
+            *rate = Rate {
+                drho: sums.drho,
+                acc: sums.acc + self.gravity,
+                dsigma,
+                dlambda,
+            };
+        });
+    }
+}
+
+impl<const D: usize> Clone for Side<D> {
+    fn clone(&self) -> Self {
+        Side { ..*self }
+    }
+}
+impl<const D: usize> Copy for Side<D> {}

@@ -1,0 +1,268 @@
+//! Running a case: the time loop with its outputs, progress and divergence
+//! handling, and the dry run of `talus check`.
+
+use crate::case::{Case, FrameFormat};
+use crate::measure::{self, Headline, Profile, ReferenceErrors};
+use crate::output::csv::{SeriesRow, write_particles, write_series};
+use crate::output::plot::{ProfilePlot, write_profile_png};
+use crate::output::summary::{Particles, Status, Summary};
+use crate::output::{rows, vtk};
+use crate::physics::Rate;
+use crate::simulation::Simulation;
+use crate::space::{Matrix, Real, Tensor3, Vector};
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// Set by Ctrl-C: the run stops at the end of the step with status `interrupted`.
+pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+pub struct RunOptions {
+    pub out: PathBuf,
+    pub quiet: bool,
+}
+
+/// Runs a case to its end time (or until it diverges or is interrupted),
+/// writing every output into `opts.out`.
+pub fn run(case: Case, opts: &RunOptions) -> anyhow::Result<Summary> {
+    match case.dimension {
+        2 => Runner::<2>::new(case, opts)?.run(),
+        _ => Runner::<3>::new(case, opts)?.run(),
+    }
+}
+
+struct Runner<'a, const D: usize> {
+    sim: Simulation<D>,
+    opts: &'a RunOptions,
+    frames: Vec<(Real, String)>,
+    series: Vec<SeriesRow>,
+}
+
+impl<'a, const D: usize> Runner<'a, D> {
+    fn new(case: Case, opts: &'a RunOptions) -> anyhow::Result<Self> {
+        std::fs::create_dir_all(opts.out.join("frames"))
+            .with_context(|| format!("cannot create {}", opts.out.display()))?;
+        Ok(Self {
+            sim: Simulation::new(case),
+            opts,
+            frames: Vec::new(),
+            series: Vec::new(),
+        })
+    }
+
+    fn path(&self, name: &str) -> PathBuf {
+        self.opts.out.join(name)
+    }
+
+    fn run(mut self) -> anyhow::Result<Summary> {
+        let start = Instant::now();
+        let end = self.sim.case.time.end;
+        let interval = self.sim.case.time.output_interval;
+        let bar = progress_bar(end, self.opts.quiet);
+        self.output("frame_0000")?;
+        let mut next_output = interval;
+        let mut status = Status::Completed;
+        let mut diagnosis = None;
+        while self.sim.time < end * (1.0 - 1e-12) {
+            if INTERRUPTED.load(Ordering::Relaxed) {
+                status = Status::Interrupted;
+                break;
+            }
+            if let Err(d) = self.sim.step() {
+                status = Status::Diverged;
+                diagnosis = Some(d.0);
+                self.output("last_good")?;
+                break;
+            }
+            if self.sim.time >= next_output * (1.0 - 1e-9) || self.sim.time >= end * (1.0 - 1e-12) {
+                let name = format!("frame_{:04}", self.frames.len());
+                self.output(&name)?;
+                next_output += interval;
+            }
+            bar.set_position((self.sim.time * 1e3) as u64);
+            bar.set_message(format!("step {}, dt {:.2e} s", self.sim.steps, self.sim.dt));
+        }
+        bar.finish_and_clear();
+        let wall = start.elapsed().as_secs_f64();
+        let summary = self.finish(status, diagnosis, wall)?;
+        Ok(summary)
+    }
+
+    /// A frame and a row of the series at the current time.
+    fn output(&mut self, name: &str) -> anyhow::Result<()> {
+        let sim = &self.sim;
+        let dx = sim.case.resolution.dx;
+        let surface = Profile::surface(&sim.soil, dx);
+        self.series.push(SeriesRow {
+            t: sim.time,
+            step: sim.steps,
+            dt: sim.dt,
+            kinetic_energy: sim.kinetic_energy(),
+            max_speed: sim.max_speed(),
+            front: surface.front(),
+            height_at_wall: surface.height_at_wall(),
+        });
+        write_series(&self.path("series.csv"), &self.series)?;
+        let all = || rows(&sim.soil, &sim.walls, sim.case.material.density);
+        let format = sim.case.output.frames;
+        if matches!(format, FrameFormat::Vtu | FrameFormat::Both) {
+            let file = format!("{name}.vtu");
+            vtk::write_vtu(&self.path("frames").join(&file), all())?;
+            self.frames.push((sim.time, format!("frames/{file}")));
+            vtk::write_pvd(&self.path("frames.pvd"), &self.frames)?;
+        }
+        if matches!(format, FrameFormat::Csv | FrameFormat::Both) {
+            write_particles(&self.path("frames").join(format!("{name}.csv")), all())?;
+            if format == FrameFormat::Csv {
+                self.frames.push((sim.time, format!("frames/{name}.csv")));
+            }
+        }
+        Ok(())
+    }
+
+    fn finish(&self, status: Status, diagnosis: Option<String>, wall: Real) -> anyhow::Result<Summary> {
+        let sim = &self.sim;
+        write_particles(
+            &self.path("final.csv"),
+            rows(&sim.soil, &sim.walls, sim.case.material.density),
+        )?;
+        let headline = self.headline()?;
+        let summary = Summary {
+            case: sim.case.name.clone(),
+            dimension: D,
+            particles: Particles {
+                soil: sim.soil.len(),
+                boundary: sim.walls.len(),
+            },
+            steps: sim.steps,
+            simulated_time_s: sim.time,
+            wall_seconds: wall,
+            particle_steps_per_second: sim.soil.len() as Real * sim.steps as Real / wall.max(1e-9),
+            threads: rayon::current_num_threads(),
+            status,
+            diagnosis,
+            smoothing_length_m: sim.kernel.h(),
+            last_dt_s: sim.dt,
+            headline,
+            settings: sim.case.clone(),
+        };
+        summary.write(&self.path("summary.json"))?;
+        Ok(summary)
+    }
+
+    /// Front, height at the wall, errors against the reference, and the profile plot.
+    fn headline(&self) -> anyhow::Result<Headline> {
+        let sim = &self.sim;
+        let dx = sim.case.resolution.dx;
+        let surface = Profile::surface(&sim.soil, dx);
+        let reference = sim.case.reference.as_ref();
+        let threshold = reference.map(|r| r.moved_threshold).unwrap_or(0.002);
+        let failure = measure::failure_line(&sim.soil, dx, threshold);
+        let read = |p: &Option<PathBuf>| -> anyhow::Result<Option<Vec<(Real, Real)>>> {
+            p.as_ref()
+                .map(|p| measure::read_points(p).map_err(anyhow::Error::msg))
+                .transpose()
+        };
+        let measured_surface = reference.map(|r| read(&r.surface)).transpose()?.flatten();
+        let measured_failure = reference.map(|r| read(&r.failure)).transpose()?.flatten();
+        let errors = measured_surface.as_ref().map(|s| {
+            ReferenceErrors::new(&surface, Some(&failure), s, measured_failure.as_deref(), threshold)
+        });
+        let particles: Vec<(Real, Real, bool)> = (0..sim.soil.len())
+            .map(|i| {
+                let x = sim.soil.x[i];
+                (x[0], x[D - 1], (x - sim.soil.x0[i]).norm() > threshold)
+            })
+            .collect();
+        write_profile_png(
+            &self.path("profile.png"),
+            &ProfilePlot {
+                title: &format!("{}: final deposit at t = {:.3} s", sim.case.name, sim.time),
+                particles: &particles,
+                surface: &surface,
+                failure: Some(&failure),
+                measured_surface: measured_surface.as_deref(),
+                measured_failure: measured_failure.as_deref(),
+            },
+        )
+        .map_err(|e| anyhow::anyhow!("profile.png: {e}"))?;
+        Ok(Headline {
+            front_m: surface.front(),
+            runout_ratio: (surface.front() - sim.case.column.length) / sim.case.column.length,
+            height_at_wall_m: surface.height_at_wall(),
+            final_max_speed_m_s: sim.max_speed(),
+            reference: errors,
+        })
+    }
+}
+
+fn progress_bar(end: Real, quiet: bool) -> ProgressBar {
+    let bar = ProgressBar::new((end * 1e3).ceil() as u64);
+    if quiet || !std::io::stderr().is_terminal() {
+        bar.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} ms simulated  [{elapsed_precise}, ETA {eta}]  {msg}",
+        )
+        .expect("valid template"),
+    );
+    bar
+}
+
+/// What `talus check` reports.
+pub struct Plan {
+    pub soil: usize,
+    pub boundary: usize,
+    pub mean_neighbours: Real,
+    pub h: Real,
+    pub dt: Real,
+    pub steps: u64,
+    pub estimated_wall_s: Real,
+    pub estimated_memory_bytes: usize,
+}
+
+/// Builds the particles and times one evaluation of the rates, without running.
+pub fn plan(case: &Case) -> Plan {
+    match case.dimension {
+        2 => plan_dim::<2>(case),
+        _ => plan_dim::<3>(case),
+    }
+}
+
+fn plan_dim<const D: usize>(case: &Case) -> Plan {
+    let mut sim = Simulation::<D>::new(case.clone());
+    let start = Instant::now();
+    let _ = sim.step();
+    let per_step = start.elapsed().as_secs_f64();
+    let dt = sim.dt;
+    let steps = (case.time.end / dt).ceil() as u64;
+    let neighbours = sim.mean_neighbours();
+    let per_soil = 2 * (std::mem::size_of::<Vector<D>>() * 3
+        + std::mem::size_of::<Tensor3>()
+        + 3 * std::mem::size_of::<Real>()
+        + 2)
+        + std::mem::size_of::<Rate<D>>()
+        + std::mem::size_of::<Matrix<D>>()
+        + 8;
+    let per_wall = 2 * std::mem::size_of::<Vector<D>>() + 8;
+    Plan {
+        soil: sim.soil.len(),
+        boundary: sim.walls.len(),
+        mean_neighbours: neighbours,
+        h: sim.kernel.h(),
+        dt,
+        steps,
+        estimated_wall_s: per_step * steps as Real,
+        estimated_memory_bytes: per_soil * sim.soil.len() + per_wall * sim.walls.len(),
+    }
+}
+
+/// `out/<case name>` unless `--out` says otherwise.
+pub fn default_out(case: &Case, out: Option<&Path>) -> PathBuf {
+    out.map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("out").join(&case.name))
+}

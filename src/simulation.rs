@@ -1,0 +1,143 @@
+//! A simulation: the particles of a case, its materials and numerics, and the
+//! clock. Built from a `Case`, advanced by the integrator.
+
+use crate::case::{Case, geometry};
+use crate::kernel::Kernel;
+use crate::material::DruckerPrager;
+use crate::neighbours::CellList;
+use crate::particles::{Soil, Walls};
+use crate::physics::{Model, Rate};
+use crate::space::{Matrix, Real, Vector};
+
+pub struct Simulation<const D: usize> {
+    pub case: Case,
+    pub soil: Soil<D>,
+    pub walls: Walls<D>,
+    /// Current material constants (stages replace them).
+    pub materials: Vec<DruckerPrager>,
+    pub kernel: Kernel,
+    pub time: Real,
+    pub steps: u64,
+    /// The last time step taken.
+    pub dt: Real,
+    /// Index of the next stage to apply.
+    pub(crate) next_stage: usize,
+    pub(crate) lo: Vector<D>,
+    pub(crate) hi: Vector<D>,
+    pub(crate) soil_cells: CellList<D>,
+    pub(crate) wall_cells: CellList<D>,
+    /// The state being computed (the half step, then the next step).
+    pub(crate) scratch: Soil<D>,
+    pub(crate) rates: Vec<Rate<D>>,
+    pub(crate) art: Vec<Matrix<D>>,
+}
+
+impl<const D: usize> Simulation<D> {
+    pub fn new(case: Case) -> Self {
+        assert_eq!(case.dimension, D, "case dimension and solver dimension differ");
+        let soil = geometry::soil::<D>(&case);
+        let walls = geometry::walls::<D>(&case);
+        let h = case.resolution.h_over_dx * case.resolution.dx;
+        let kernel = Kernel::new(case.numerics.kernel, h, D);
+        let (lo, hi) = geometry::domain_box::<D>(&case);
+        let mut wall_cells = CellList::new(lo, hi, kernel.support());
+        wall_cells.build(&walls.x);
+        let fit = case.numerics.dp_fit.expect("resolved");
+        let materials = vec![DruckerPrager::new(&case.material, fit)];
+        let n = soil.len();
+        Self {
+            soil_cells: CellList::new(lo, hi, kernel.support()),
+            wall_cells,
+            scratch: soil.clone(),
+            rates: vec![Rate::default(); n],
+            art: Vec::with_capacity(n),
+            case,
+            soil,
+            walls,
+            materials,
+            kernel,
+            time: 0.0,
+            steps: 0,
+            dt: 0.0,
+            next_stage: 0,
+            lo,
+            hi,
+        }
+    }
+
+    /// The physics of the current state (borrows the materials).
+    pub(crate) fn model(&self) -> Model<'_, D> {
+        let a = self.case.numerics.artificial_stress;
+        Model {
+            kernel: self.kernel,
+            materials: &self.materials,
+            gravity: Vector::<D>::from_fn(|k, _| {
+                if k == D - 1 { -self.case.numerics.gravity } else { 0.0 }
+            }),
+            artificial_stress: a,
+            inv_w_dx: 1.0 / self.kernel.w(self.case.resolution.dx),
+            wall: self.case.boundary.condition,
+        }
+    }
+
+    /// Applies every stage whose time has come (PHYSICS.md section 6).
+    pub fn apply_stages(&mut self) {
+        let fit = self.case.numerics.dp_fit.expect("resolved");
+        while let Some(stage) = self.case.stages.get(self.next_stage) {
+            if stage.time > self.time {
+                break;
+            }
+            let params = stage.apply(&self.case.material);
+            self.case.material = params.clone();
+            self.materials[0] = DruckerPrager::new(&params, fit);
+            self.next_stage += 1;
+        }
+    }
+
+    /// The time of the next stage, if any (the integrator does not step past it).
+    pub fn next_stage_time(&self) -> Option<Real> {
+        self.case.stages.get(self.next_stage).map(|s| s.time)
+    }
+
+    /// Total kinetic energy of the soil, J (per metre of width in 2D).
+    pub fn kinetic_energy(&self) -> Real {
+        self.soil
+            .v
+            .iter()
+            .zip(&self.soil.mass)
+            .map(|(v, m)| 0.5 * m * v.norm_squared())
+            .sum()
+    }
+
+    /// Largest soil speed, m/s.
+    pub fn max_speed(&self) -> Real {
+        self.soil.v.iter().map(|v| v.norm()).fold(0.0, Real::max)
+    }
+
+    /// Total momentum of the soil.
+    pub fn momentum(&self) -> Vector<D> {
+        self.soil
+            .v
+            .iter()
+            .zip(&self.soil.mass)
+            .map(|(v, m)| v * *m)
+            .sum()
+    }
+
+    /// Mean number of neighbours (soil and boundary) within the kernel support of a soil particle.
+    pub fn mean_neighbours(&mut self) -> Real {
+        self.soil_cells.build(&self.soil.x);
+        let r2 = self.kernel.support().powi(2);
+        let mut count = 0usize;
+        for xi in &self.soil.x {
+            self.soil_cells.for_each_candidate(xi, |j| {
+                let d = (xi - self.soil.x[j]).norm_squared();
+                count += (d < r2 && d > 0.0) as usize;
+            });
+            self.wall_cells.for_each_candidate(xi, |j| {
+                count += ((xi - self.walls.x[j]).norm_squared() < r2) as usize;
+            });
+        }
+        count as Real / self.soil.len().max(1) as Real
+    }
+}
