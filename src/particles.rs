@@ -1,6 +1,7 @@
 //! Particle storage: moving soil particles and fixed boundary particles, each
 //! as a structure of arrays.
 
+use crate::physics::WallCondition;
 use crate::space::{Real, Tensor3, Vector};
 
 /// Moving (soil) particles.
@@ -49,6 +50,8 @@ pub struct Walls<const D: usize> {
     pub x: Vec<Vector<D>>,
     /// Unit outward normal of the wall surface (into the soil), for free slip.
     pub normal: Vec<Vector<D>>,
+    /// Velocity condition of each boundary particle.
+    pub condition: Vec<WallCondition>,
     /// Volume of one boundary particle, dx^D.
     pub volume: Real,
 }

@@ -31,9 +31,20 @@ pub enum WallCondition {
     FreeSlip,
 }
 
+impl WallCondition {
+    /// The mirrored velocity a wall particle with normal `n` shows to velocity `v`.
+    #[inline]
+    pub fn image_velocity<const D: usize>(self, v: &Vector<D>, n: &Vector<D>) -> Vector<D> {
+        match self {
+            WallCondition::NoSlip => -v,
+            WallCondition::FreeSlip => v - n * (2.0 * v.dot(n)),
+        }
+    }
+}
+
 /// Artificial stress against the tensile instability (Gray, Monaghan & Swift 2001).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct ArtificialStress {
     /// epsilon of `R = -epsilon sigma'/rho^2` on positive principal stresses.
     pub epsilon: Real,
@@ -58,7 +69,6 @@ pub struct Model<'a, const D: usize> {
     pub artificial_stress: ArtificialStress,
     /// `1/W(dx)` for the artificial-stress factor F_ij.
     pub inv_w_dx: Real,
-    pub wall: WallCondition,
 }
 
 /// The time derivatives of one soil particle.
@@ -83,6 +93,7 @@ impl<const D: usize> Default for Rate<D> {
 }
 
 /// One side of a pair, as the pair function sees it.
+#[derive(Clone, Copy)]
 struct Side<const D: usize> {
     v: Vector<D>,
     rho: Real,
@@ -147,14 +158,6 @@ impl<const D: usize> Model<'_, D> {
         sums.acc += bracket * grad * j.mass;
     }
 
-    /// The mirrored velocity a wall particle with normal `n` shows to velocity `v`.
-    #[inline]
-    fn wall_velocity(&self, v: &Vector<D>, n: &Vector<D>) -> Vector<D> {
-        match self.wall {
-            WallCondition::NoSlip => -v,
-            WallCondition::FreeSlip => v - n * (2.0 * v.dot(n)),
-        }
-    }
 
     /// Computes every soil particle's rates at the current state. `soil_cells`
     /// must have been built over `soil.x`; `art` is scratch space.
@@ -200,7 +203,7 @@ impl<const D: usize> Model<'_, D> {
             });
             wall_cells.for_each_candidate(&xi, |j| {
                 let image = Side {
-                    v: self.wall_velocity(&me.v, &walls.normal[j]),
+                    v: walls.condition[j].image_velocity(&me.v, &walls.normal[j]),
                     mass: me.rho * walls.volume,
                     ..me
                 };
@@ -217,10 +220,3 @@ impl<const D: usize> Model<'_, D> {
         });
     }
 }
-
-impl<const D: usize> Clone for Side<D> {
-    fn clone(&self) -> Self {
-        Side { ..*self }
-    }
-}
-impl<const D: usize> Copy for Side<D> {}

@@ -65,6 +65,12 @@ impl<const D: usize> Simulation<D> {
         }
     }
 
+    /// Replaces the boundary particles (and their cell list).
+    pub fn set_walls(&mut self, walls: Walls<D>) {
+        self.wall_cells.build(&walls.x);
+        self.walls = walls;
+    }
+
     /// The physics of the current state (borrows the materials).
     pub(crate) fn model(&self) -> Model<'_, D> {
         let a = self.case.numerics.artificial_stress;
@@ -76,7 +82,6 @@ impl<const D: usize> Simulation<D> {
             }),
             artificial_stress: a,
             inv_w_dx: 1.0 / self.kernel.w(self.case.resolution.dx),
-            wall: self.case.boundary.condition,
         }
     }
 

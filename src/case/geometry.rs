@@ -86,7 +86,8 @@ pub fn soil<const D: usize>(case: &Case) -> Soil<D> {
 /// Boundary particles: every lattice point of the box grown by `layers`
 /// spacings (open at the top) that lies outside the interior. The normal of
 /// each points to the nearest interior point (floor: +z, walls: inwards,
-/// edges and corners: diagonal).
+/// edges and corners: diagonal). Side-wall particles (3D: outside only in y)
+/// take `boundary.side_walls`, all others `boundary.condition`.
 pub fn walls<const D: usize>(case: &Case) -> Walls<D> {
     let dx = case.resolution.dx;
     let pad = case.boundary.layers.expect("resolved") as Real * dx;
@@ -102,8 +103,13 @@ pub fn walls<const D: usize>(case: &Case) -> Walls<D> {
         let nearest = Vector::<D>::from_fn(|a, _| x[a].clamp(0.0, inner[a]));
         let d = nearest - x;
         if d.norm() > 0.0 {
+            let side = D == 3 && (0..D).all(|a| (a == 1) == (d[a] != 0.0));
             walls.x.push(x);
             walls.normal.push(d.normalize());
+            walls.condition.push(match case.boundary.side_walls {
+                Some(c) if side => c,
+                _ => case.boundary.condition,
+            });
         }
     });
     walls

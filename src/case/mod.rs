@@ -148,8 +148,12 @@ pub struct Domain {
 #[derive(Clone, Debug, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct BoundarySettings {
+    /// Velocity condition of the floor and end walls.
     #[serde(default)]
     pub condition: WallCondition,
+    /// Condition of the side walls at y = 0 and y = width (3D); `condition` when absent.
+    #[serde(default)]
+    pub side_walls: Option<WallCondition>,
     /// Layers of boundary particles; enough to fill the kernel support when absent.
     #[serde(default)]
     pub layers: Option<usize>,
@@ -242,12 +246,21 @@ impl Case {
     /// Reads, overrides (`KEY=VALUE` by dotted path), parses, resolves and
     /// validates a case file.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Case, CaseError> {
-        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| CaseError {
+            file: path.display().to_string(),
+            message: format!("cannot read: {e}"),
+        })?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        Self::parse(&text, &path.display().to_string(), dir, overrides)
+    }
+
+    /// As `load`, from the text of a case; `file` names it in errors and
+    /// `dir` resolves its relative paths.
+    pub fn parse(text: &str, file: &str, dir: &Path, overrides: &[String]) -> Result<Case, CaseError> {
         let err = |message: String| CaseError {
-            file: file.clone(),
+            file: file.to_string(),
             message,
         };
-        let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
         let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
             let line = e
                 .span()
@@ -269,7 +282,7 @@ impl Case {
                 }
             })?;
         case.validate().map_err(err)?;
-        case.resolve(path.parent().unwrap_or(Path::new(".")));
+        case.resolve(dir);
         Ok(case)
     }
 
@@ -285,6 +298,8 @@ impl Case {
             .get_or_insert((support - 1e-9).ceil() as usize);
         self.domain.height.get_or_insert(self.column.height);
         if self.dimension == 3 {
+            let c = self.boundary.condition;
+            self.boundary.side_walls.get_or_insert(c);
             let w = self.column.width.unwrap_or(0.0);
             self.domain.width.get_or_insert(w);
         }
@@ -343,6 +358,9 @@ impl Case {
             2 => {
                 if self.column.width.is_some() || self.domain.width.is_some() {
                     return Err("key `column.width` / `domain.width`: only for dimension = 3".into());
+                }
+                if self.boundary.side_walls.is_some() {
+                    return Err("key `boundary.side_walls`: only for dimension = 3".into());
                 }
             }
             3 => {

@@ -1,0 +1,194 @@
+//! The command line: bad input, `talus check` on every shipped case, and a
+//! small coarse Bui et al. 2008 run with all its outputs.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn talus(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("talus runs")
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+const GOOD: &str = r#"
+name = "cli"
+dimension = 2
+[resolution]
+dx = 0.01
+[time]
+end = 0.01
+[material]
+density = 2000.0
+youngs_modulus = 1.0e6
+poisson_ratio = 0.3
+friction_angle = 30.0
+viscosity_alpha = 0.1
+[column]
+length = 0.05
+height = 0.05
+[domain]
+length = 0.1
+"#;
+
+/// Runs `talus check` on a case written from `text` and returns (success, stderr).
+fn check_text(text: &str, extra: &[&str]) -> (bool, String, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.toml");
+    std::fs::write(&path, text).unwrap();
+    let p = path.to_str().unwrap();
+    let mut args = vec!["check", p];
+    args.extend_from_slice(extra);
+    let out = talus(&args);
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+        p.to_string(),
+    )
+}
+
+/// Asserts a failure whose stderr is one line naming the file and containing `needles`.
+fn assert_rejected(text: &str, extra: &[&str], needles: &[&str]) {
+    let (ok, err, file) = check_text(text, extra);
+    assert!(!ok, "accepted: {needles:?}");
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    assert!(err.contains(&file), "file not named: {err}");
+    for n in needles {
+        assert!(err.contains(n), "`{n}` missing from: {err}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn good_case_passes_check() {
+    let (ok, err, _) = check_text(GOOD, &[]);
+    assert!(ok, "{err}");
+}
+
+#[test]
+fn malformed_toml_is_rejected() {
+    assert_rejected(&GOOD.replace("dx = 0.01", "dx = = 0.01"), &[], &["malformed TOML", "line 5"]);
+}
+
+#[test]
+fn unknown_key_is_rejected() {
+    assert_rejected(&GOOD.replace("dx = 0.01", "dx = 0.01\nspacing = 2"), &[], &["resolution", "unknown field `spacing`"]);
+    assert_rejected(GOOD, &["--set", "time.ending=1"], &["time", "unknown field `ending`"]);
+}
+
+#[test]
+fn missing_key_is_rejected() {
+    assert_rejected(&GOOD.replace("density = 2000.0\n", ""), &[], &["material", "missing field `density`"]);
+    assert_rejected(&GOOD.replace("[time]\nend = 0.01\n", ""), &[], &["missing field `time`"]);
+}
+
+#[test]
+fn out_of_range_values_are_rejected() {
+    for (set, key, expected) in [
+        ("resolution.dx=-0.01", "resolution.dx", "> 0"),
+        ("material.friction_angle=95", "material.friction_angle", "[0, 90)"),
+        ("material.poisson_ratio=0.6", "material.poisson_ratio", "[0, 0.5)"),
+        ("material.youngs_modulus=0", "material.youngs_modulus", "> 0"),
+        ("dimension=4", "dimension", "2 or 3"),
+    ] {
+        assert_rejected(GOOD, &["--set", set], &[key, expected]);
+    }
+    assert_rejected(GOOD, &["--set", "material.density=\"heavy\""], &["material.density", "invalid type"]);
+}
+
+#[test]
+fn every_shipped_case_passes_check() {
+    let mut n = 0;
+    for entry in std::fs::read_dir(root().join("cases")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let out = talus(&["check", path.to_str().unwrap()]);
+            assert!(out.status.success(), "{}: {}", path.display(), String::from_utf8_lossy(&out.stderr));
+            n += 1;
+        }
+    }
+    assert!(n >= 2, "expected the shipped cases, found {n}");
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// Checks a raw appended .vtu: every declared array's byte count sits at its offset.
+fn assert_valid_vtu(path: &Path, points: usize) {
+    let bytes = std::fs::read(path).unwrap();
+    let start = bytes.windows(22).position(|w| w == b"encoding=\"raw\">_").map(|p| p + 16)
+        .or_else(|| bytes.windows(16).position(|w| w == b"encoding=\"raw\">_").map(|p| p + 16))
+        .expect("appended data");
+    let head = String::from_utf8_lossy(&bytes[..start]);
+    assert!(head.contains(&format!("NumberOfPoints=\"{points}\"")));
+    let mut arrays = 0;
+    for piece in head.split("<DataArray").skip(1) {
+        let attr = |name: &str| -> String {
+            let k = piece.find(&format!("{name}=\"")).unwrap() + name.len() + 2;
+            piece[k..].split('"').next().unwrap().to_string()
+        };
+        let size = match attr("type").as_str() {
+            "Float64" | "Int64" => 8,
+            "Int32" => 4,
+            _ => 1,
+        };
+        let comps: usize = attr("NumberOfComponents").parse().unwrap();
+        let offset: usize = attr("offset").parse().unwrap();
+        let len = u64::from_le_bytes(bytes[start + offset..start + offset + 8].try_into().unwrap()) as usize;
+        assert_eq!(len, points * comps * size, "array {}", attr("Name"));
+        arrays += 1;
+    }
+    assert!(arrays >= 10);
+    assert!(bytes.ends_with(b"</AppendedData></VTKFile>\n"));
+}
+
+/// The shipped Bui case at 4x the paper's spacing (800 soil particles): the run
+/// completes, writes every output, and its toe lands within 5 % of the measured
+/// 0.442 m with a surface RMS under 4 mm (measured at this resolution: +0.6 %, 2.9 mm).
+#[test]
+fn coarse_bui2008_run_writes_outputs_and_lands_near_the_experiment() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("bui");
+    let out = talus(&[
+        "run", "cases/bui2008.toml", "--set", "resolution.dx=0.005", "--set", "time.end=0.8",
+        "--out", out_dir.to_str().unwrap(), "--quiet",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: serde_json::Value = serde_json::from_str(&read(&out_dir.join("summary.json"))).unwrap();
+    assert_eq!(summary["status"], "completed");
+    assert_eq!(summary["particles"]["soil"], 800);
+    let front = summary["headline"]["front_m"].as_f64().unwrap();
+    let rms = summary["headline"]["reference"]["surface_rms_m"].as_f64().unwrap();
+    println!("coarse Bui: front {front} m, surface RMS {rms} m");
+    assert!((front - 0.442).abs() / 0.442 < 0.05, "front {front}");
+    assert!(rms < 0.004, "surface RMS {rms}");
+    let last_speed = summary["headline"]["final_max_speed_m_s"].as_f64().unwrap();
+    assert!(last_speed < 0.01, "not at rest: {last_speed} m/s");
+
+    let fin = read(&out_dir.join("final.csv"));
+    let mut lines = fin.lines();
+    assert_eq!(lines.next().unwrap(), "x,y,z,vx,vy,vz,rho,p,sxx,syy,szz,sxy,sxz,syz,adps,material,kind");
+    let rows: Vec<&str> = lines.collect();
+    let boundary = summary["particles"]["boundary"].as_u64().unwrap() as usize;
+    assert_eq!(rows.len(), 800 + boundary);
+    assert!(rows.iter().all(|r| r.split(',').count() == 17));
+    assert_eq!(rows.iter().filter(|r| r.ends_with(",soil")).count(), 800);
+
+    let series = read(&out_dir.join("series.csv"));
+    assert!(series.starts_with("t,step,dt,kinetic_energy,max_speed,front"));
+    assert_eq!(series.lines().count(), 1 + 17, "frames at 0, 0.05, ..., 0.8 s");
+    let pvd = read(&out_dir.join("frames.pvd"));
+    assert_eq!(pvd.matches("<DataSet").count(), 17);
+    assert_valid_vtu(&out_dir.join("frames/frame_0016.vtu"), 800 + boundary);
+    assert!(out_dir.join("profile.png").metadata().unwrap().len() > 10_000);
+    // No temporary file is left behind.
+    for e in std::fs::read_dir(&out_dir).unwrap() {
+        assert!(!e.unwrap().file_name().to_string_lossy().contains(".tmp"));
+    }
+}

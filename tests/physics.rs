@@ -1,0 +1,215 @@
+//! Physics checks of the whole solver: waves, rest, conservation, determinism.
+
+mod common;
+
+use talus::particles::Walls;
+use talus::simulation::Simulation;
+use talus::space::{Real, Vector};
+
+/// Runs until `t` (stepping exactly onto it).
+fn run_to<const D: usize>(sim: &mut Simulation<D>, t: Real) {
+    sim.case.time.end = t;
+    while sim.time < t * (1.0 - 1e-12) {
+        sim.step().expect("no divergence");
+    }
+}
+
+/// A plane compression pulse travels at the P-wave speed
+/// c_s = sqrt((K + 4G/3)/rho) of PHYSICS.md section 4. The block has no walls
+/// and is wide, so that its centre stays in uniaxial strain while measured;
+/// the pulse is set up to travel one way (`v = A f`, `sigma_zz = -rho c A f`,
+/// `sigma_xx = sigma_yy = nu/(1 - nu) sigma_zz`). The discrete wave is slower
+/// than c_s by the lattice sum of the kernel gradient's first moment,
+/// `-sum_j V_j x_ij (x) grad W_ij`, which is 0.983 I for Yang-Liu at
+/// h/dx = 1.5 (0.945 I at h/dx = 1.2): measured 1.7 % slow at dx = 2.5 mm and
+/// at dx = 1.25 mm alike.
+#[test]
+fn elastic_wave_travels_at_the_p_wave_speed() {
+    let case = common::case(
+        common::COLUMN_2D,
+        &[
+            "column.length=0.4",
+            "column.height=0.3",
+            "domain.length=0.4",
+            "resolution.dx=0.0025",
+            "resolution.h_over_dx=1.5",
+            "numerics.gravity=0.0",
+            "material.cohesion=1e9",
+            "material.viscosity_alpha=0.0",
+            "numerics.artificial_stress.epsilon=0.0",
+        ],
+    );
+    let mut sim = Simulation::<2>::new(case);
+    sim.set_walls(Walls::default());
+    let m = sim.materials[0];
+    let (c, rho, nu) = (m.sound_speed, m.density, sim.case.material.poisson_ratio);
+    let (z0, w, a) = (0.1, 0.024, 0.01);
+    for i in 0..sim.soil.len() {
+        let f = (-((sim.soil.x[i][1] - z0) / w).powi(2)).exp();
+        let szz = -rho * c * a * f;
+        sim.soil.v[i][1] = a * f;
+        sim.soil.sigma[i] = talus::space::Tensor3::from_diagonal(&nalgebra::Vector3::new(
+            nu / (1.0 - nu) * szz,
+            szz,
+            nu / (1.0 - nu) * szz,
+        ));
+    }
+    // Centroid of the pulse's momentum over the central strip.
+    let peak = |sim: &Simulation<2>| -> Real {
+        let (mut zv, mut v) = (0.0, 0.0);
+        for i in 0..sim.soil.len() {
+            let vz = sim.soil.v[i][1];
+            if (sim.soil.x[i][0] - 0.2).abs() < 0.05 && vz > 0.0 {
+                zv += sim.soil.x[i][1] * vz;
+                v += vz;
+            }
+        }
+        zv / v
+    };
+    run_to(&mut sim, 0.001);
+    let (t1, z1) = (sim.time, peak(&sim));
+    run_to(&mut sim, 0.005);
+    let (t2, z2) = (sim.time, peak(&sim));
+    let speed = (z2 - z1) / (t2 - t1);
+    let error = (speed - c).abs() / c;
+    println!("pulse {z1:.4} m -> {z2:.4} m: speed {speed:.3} m/s, c_s {c:.3} m/s, error {:.2} %", 100.0 * error);
+    assert!(error < 0.025, "pulse speed {speed} vs c_s {c}");
+}
+
+/// A column in a tank, under gravity with a geostatic initial stress, stays put:
+/// no spurious motion and the vertical stress stays close to rho g depth.
+#[test]
+fn column_at_rest_stays_at_rest() {
+    let case = common::case(common::COLUMN_2D, &["resolution.dx=0.0025"]);
+    let mut sim = Simulation::<2>::new(case);
+    run_to(&mut sim, 0.2);
+    let g = sim.case.numerics.gravity;
+    let rho = sim.case.material.density;
+    let h = sim.case.column.height;
+    let max_disp = (0..sim.soil.len())
+        .map(|i| (sim.soil.x[i] - sim.soil.x0[i]).norm())
+        .fold(0.0, Real::max);
+    println!("max speed {:.2e} m/s, max displacement {max_disp:.2e} m", sim.max_speed());
+    assert!(sim.max_speed() < 5e-3, "max speed {}", sim.max_speed());
+    assert!(max_disp < 0.2 * sim.case.resolution.dx, "max displacement {max_disp}");
+    // Vertical stress against the geostatic profile, over the interior particles.
+    let mut err2 = 0.0;
+    let mut n = 0.0;
+    for i in 0..sim.soil.len() {
+        let x = sim.soil.x0[i];
+        let geo = -rho * g * (h - x[1]);
+        if x[1] < h - 0.01 {
+            err2 += (sim.soil.sigma[i][(1, 1)] - geo).powi(2);
+            n += 1.0;
+        }
+    }
+    let rms = (err2 / n).sqrt() / (rho * g * h);
+    println!("vertical stress RMS deviation from geostatic: {:.2} % of rho g H", 100.0 * rms);
+    assert!(rms < 0.05, "stress deviates {rms} of rho g H from geostatic");
+}
+
+/// Without walls and gravity, the pair forces are antisymmetric: total momentum
+/// is conserved to rounding while the block deforms plastically; mass is constant.
+#[test]
+fn momentum_and_mass_are_conserved() {
+    let case = common::case(common::COLUMN_2D, &["numerics.gravity=0.0", "initial_stress.state=\"zero\""]);
+    let mut sim = Simulation::<2>::new(case);
+    sim.set_walls(Walls::default());
+    let mut seed: u64 = 99;
+    for i in 0..sim.soil.len() {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let a = (seed >> 11) as Real / (1u64 << 53) as Real;
+        let x = sim.soil.x[i];
+        // A shearing, spinning, expanding field plus noise.
+        sim.soil.v[i] = Vector::<2>::new(2.0 * x[1] - x[0], 0.5 * x[0] + (a - 0.5) * 0.1);
+    }
+    let p0 = sim.momentum();
+    let m0: Real = sim.soil.mass.iter().sum();
+    let scale: Real = sim.soil.mass.iter().zip(&sim.soil.v).map(|(m, v)| m * v.norm()).sum();
+    run_to(&mut sim, 0.02);
+    let p1 = sim.momentum();
+    let m1: Real = sim.soil.mass.iter().sum();
+    println!("momentum drift {:.2e} of sum m|v|", (p1 - p0).norm() / scale);
+    assert!((p1 - p0).norm() < 1e-11 * scale, "momentum {p0} -> {p1}");
+    assert_eq!(m0, m1);
+    assert!(sim.soil.adps.iter().any(|&e| e > 0.0), "the block should yield somewhere");
+}
+
+/// In a closed tank without gravity, stirred soil keeps its mass, stays inside
+/// and loses kinetic energy (plastic and viscous dissipation).
+#[test]
+fn closed_box_keeps_mass_and_dissipates() {
+    let case = common::case(
+        common::COLUMN_2D,
+        &["numerics.gravity=0.0", "initial_stress.state=\"zero\"", "domain.height=0.2"],
+    );
+    let mut sim = Simulation::<2>::new(case);
+    for i in 0..sim.soil.len() {
+        let x = sim.soil.x[i];
+        sim.soil.v[i] = Vector::<2>::new((x[1] - 0.025) * 20.0, -(x[0] - 0.025) * 20.0);
+    }
+    let e0 = sim.kinetic_energy();
+    let m0: Real = sim.soil.mass.iter().sum();
+    run_to(&mut sim, 0.05);
+    let e1 = sim.kinetic_energy();
+    println!("kinetic energy {e0:.3e} -> {e1:.3e} J/m");
+    assert!(e1 < 0.5 * e0);
+    assert_eq!(m0, sim.soil.mass.iter().sum::<Real>());
+    let (lo, hi) = sim.soil.x.iter().fold((Vector::<2>::repeat(1.0), Vector::<2>::repeat(-1.0)), |(lo, hi), x| (lo.inf(x), hi.sup(x)));
+    println!("soil spans {lo:?} to {hi:?}");
+    assert!(lo[0] > -0.001 && hi[0] < 0.051 && lo[1] > -0.001);
+}
+
+/// The pair sums gather per particle: 1 and 2 threads give bit-identical states.
+#[test]
+fn results_do_not_depend_on_thread_count() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut sim = Simulation::<2>::new(common::bui2008(&["resolution.dx=0.0025"]));
+            for _ in 0..300 {
+                sim.step().unwrap();
+            }
+            (sim.soil.x.clone(), sim.soil.sigma.clone(), sim.time)
+        })
+    };
+    let (x1, s1, t1) = run(1);
+    let (x2, s2, t2) = run(2);
+    assert_eq!(t1, t2);
+    assert!(x1 == x2 && s1 == s2, "states differ between 1 and 2 threads");
+}
+
+/// A non-finite state stops the step with a diagnosis and keeps the last good state.
+#[test]
+fn divergence_is_reported_and_the_last_state_kept() {
+    let mut sim = Simulation::<2>::new(common::bui2008(&["resolution.dx=0.0025"]));
+    sim.step().unwrap();
+    let good = sim.soil.x.clone();
+    sim.soil.v[5][0] = Real::NAN;
+    let err = sim.step().unwrap_err();
+    assert!(err.0.contains("soil particle"), "{}", err.0);
+    assert_eq!(sim.steps, 1);
+    assert_eq!(sim.soil.x[0], good[0]);
+}
+
+/// The same model in 3D: a thin slab of the 2D column, periodic-free, with
+/// walls on the sides, collapses and stays bounded.
+#[test]
+fn three_dimensional_column_collapses() {
+    let case = common::case(
+        common::COLUMN_2D,
+        &[
+            "dimension=3",
+            "column.width=0.02",
+            "domain.length=0.15",
+            "resolution.dx=0.0025",
+            "boundary.condition=\"free_slip\"",
+        ],
+    );
+    let mut sim = Simulation::<3>::new(case);
+    run_to(&mut sim, 0.15);
+    let front = sim.soil.x.iter().map(|x| x[0]).fold(0.0, Real::max);
+    println!("3D front after 0.15 s: {front:.4} m");
+    assert!(front > 0.06, "the column should spread, front {front}");
+    assert!(sim.soil.x.iter().all(|x| x[1] > -0.001 && x[1] < 0.021 && x[2] > -0.001));
+}
