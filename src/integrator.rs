@@ -34,7 +34,14 @@ impl<const D: usize> Simulation<D> {
         let mut art = std::mem::take(&mut self.art);
         let model = self.model();
         let state = if scratch { &self.scratch } else { &self.soil };
-        model.rates(state, &self.walls, &self.soil_cells, &self.wall_cells, &mut art, &mut rates);
+        model.rates(
+            state,
+            &self.walls,
+            &self.soil_cells,
+            &self.wall_cells,
+            &mut art,
+            &mut rates,
+        );
         self.rates = rates;
         self.art = art;
     }
@@ -51,7 +58,11 @@ impl<const D: usize> Simulation<D> {
                 let c = self.materials[soil.material[i] as usize].sound_speed;
                 let by_speed = cfl * h / (c + soil.v[i].norm());
                 let a = self.rates[i].acc.norm();
-                let by_force = if a > 0.0 { cf * (h / a).sqrt() } else { Real::INFINITY };
+                let by_force = if a > 0.0 {
+                    cf * (h / a).sqrt()
+                } else {
+                    Real::INFINITY
+                };
                 by_speed.min(by_force)
             })
             .reduce(|| Real::INFINITY, Real::min)
@@ -63,18 +74,32 @@ impl<const D: usize> Simulation<D> {
         self.apply_stages();
         self.evaluate(false);
         let mut dt = self.stable_dt();
-        if let Some(ts) = self.next_stage_time() {
-            if ts > self.time {
-                dt = dt.min(ts - self.time);
-            }
+        if let Some(ts) = self.next_stage_time().filter(|&ts| ts > self.time) {
+            dt = dt.min(ts - self.time);
         }
-        dt = dt.min(self.case.time.end - self.time).max(Real::MIN_POSITIVE);
+        dt = dt
+            .min(self.case.time.end - self.time)
+            .max(Real::MIN_POSITIVE);
         if !dt.is_finite() {
             return Err(Diverged(format!("time step is {dt} at t = {}", self.time)));
         }
-        advance(&self.soil, &mut self.scratch, &self.rates, &self.materials, dt, Substep::Half);
+        advance(
+            &self.soil,
+            &mut self.scratch,
+            &self.rates,
+            &self.materials,
+            dt,
+            Substep::Half,
+        );
         self.evaluate(true);
-        advance(&self.soil, &mut self.scratch, &self.rates, &self.materials, dt, Substep::Full);
+        advance(
+            &self.soil,
+            &mut self.scratch,
+            &self.rates,
+            &self.materials,
+            dt,
+            Substep::Full,
+        );
         self.check(&self.scratch)?;
         std::mem::swap(&mut self.soil, &mut self.scratch);
         self.time += dt;
@@ -158,6 +183,11 @@ fn advance<const D: usize>(
             *rho = from.rho[i] + r.drho * dt;
             let m = &materials[from.material[i] as usize];
             *sigma = m.admissible(&(from.sigma[i] + r.dsigma * dt));
-            *adps = from.adps[i] + if full { r.dlambda * dt * inv_sqrt3 } else { 0.0 };
+            *adps = from.adps[i]
+                + if full {
+                    r.dlambda * dt * inv_sqrt3
+                } else {
+                    0.0
+                };
         });
 }

@@ -121,7 +121,11 @@ mod tests {
         (0..n)
             .map(|i| {
                 let r = (i as Real + 0.5) * dr;
-                let shell = if dim == 2 { 2.0 * PI * r } else { 4.0 * PI * r * r };
+                let shell = if dim == 2 {
+                    2.0 * PI * r
+                } else {
+                    4.0 * PI * r * r
+                };
                 f(r) * shell * dr
             })
             .sum()
@@ -146,7 +150,10 @@ mod tests {
                 let r = i as Real * 0.005 * k.support();
                 let e = 1e-6;
                 let fd = (k.w(r + e) - k.w(r - e)) / (2.0 * e);
-                assert!((fd - k.dw(r)).abs() < 1e-6 * k.dw(0.3).abs().max(1.0), "{kind:?} r={r}");
+                assert!(
+                    (fd - k.dw(r)).abs() < 1e-6 * k.dw(0.3).abs().max(1.0),
+                    "{kind:?} r={r}"
+                );
             }
             // Continuity of W at q = 1 and at the support edge.
             let h = k.h();

@@ -7,7 +7,11 @@ use talus::case::Case;
 use talus::run::{self, RunOptions};
 
 #[derive(Parser)]
-#[command(name = "talus", version, about = "SPH simulation of granular flows and landslides")]
+#[command(
+    name = "talus",
+    version,
+    about = "SPH simulation of granular flows and landslides"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -47,7 +51,10 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             let msg = format!("{e:#}");
-            eprintln!("error: {}", msg.split_whitespace().collect::<Vec<_>>().join(" "));
+            eprintln!(
+                "error: {}",
+                msg.split_whitespace().collect::<Vec<_>>().join(" ")
+            );
             ExitCode::FAILURE
         }
     }
@@ -56,31 +63,58 @@ fn main() -> ExitCode {
 fn threads(n: Option<usize>) -> anyhow::Result<()> {
     if let Some(n) = n {
         anyhow::ensure!(n > 0, "--threads: expected a number >= 1");
-        rayon::ThreadPoolBuilder::new().num_threads(n).build_global()?;
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()?;
     }
     Ok(())
 }
 
 fn execute(command: Command) -> anyhow::Result<()> {
     match command {
-        Command::Run { case, out, set, threads: n, quiet } => {
+        Command::Run {
+            case,
+            out,
+            set,
+            threads: n,
+            quiet,
+        } => {
             threads(n)?;
             let case = Case::load(&case, &set)?;
             let out = run::default_out(&case, out.as_deref());
-            let _ = ctrlc::set_handler(|| run::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed));
-            let s = run::run(case, &RunOptions { out: out.clone(), quiet })?;
+            let _ = ctrlc::set_handler(|| {
+                run::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed)
+            });
+            let s = run::run(
+                case,
+                &RunOptions {
+                    out: out.clone(),
+                    quiet,
+                },
+            )?;
             let h = &s.headline;
             println!(
                 "{}: {:?} at t = {:.4} s after {} steps in {:.1} s ({:.3e} particle-steps/s); front {:.4} m, height at wall {:.4} m; outputs in {}",
-                s.case, s.status, s.simulated_time_s, s.steps, s.wall_seconds,
-                s.particle_steps_per_second, h.front_m, h.height_at_wall_m, out.display()
+                s.case,
+                s.status,
+                s.simulated_time_s,
+                s.steps,
+                s.wall_seconds,
+                s.particle_steps_per_second,
+                h.front_m,
+                h.height_at_wall_m,
+                out.display()
             );
             if let Some(r) = &h.reference {
                 println!(
                     "  vs experiment: front {:+.2} % (reference {:.4} m), surface RMS {:.2} mm, height at wall {:+.2} mm{}",
-                    r.front_error_percent, r.reference_front_m, r.surface_rms_m * 1e3,
+                    r.front_error_percent,
+                    r.reference_front_m,
+                    r.surface_rms_m * 1e3,
                     r.height_at_wall_error_m * 1e3,
-                    r.failure_line_rms_m.map(|f| format!(", failure line RMS {:.2} mm", f * 1e3)).unwrap_or_default()
+                    r.failure_line_rms_m
+                        .map(|f| format!(", failure line RMS {:.2} mm", f * 1e3))
+                        .unwrap_or_default()
                 );
             }
             match s.status {
@@ -92,18 +126,34 @@ fn execute(command: Command) -> anyhow::Result<()> {
                 ),
             }
         }
-        Command::Check { case, set, threads: n } => {
+        Command::Check {
+            case,
+            set,
+            threads: n,
+        } => {
             threads(n)?;
             let path = case.display().to_string();
             let case = Case::load(&case, &set)?;
             let p = run::plan(&case);
             println!("{path}: ok");
-            println!("  case {} ({}D), kernel {:?}, h = {:.4e} m (h/dx = {})", case.name, case.dimension,
-                case.numerics.kernel, p.h, case.resolution.h_over_dx);
-            println!("  particles: {} soil, {} boundary; {:.1} neighbours per soil particle", p.soil, p.boundary, p.mean_neighbours);
-            println!("  time step {:.3e} s at rest -> about {} steps to t = {} s", p.dt, p.steps, case.time.end);
-            println!("  estimated wall time {:.0} s on {} threads (one timed step), memory about {:.1} MiB",
-                p.estimated_wall_s, rayon::current_num_threads(), p.estimated_memory_bytes as f64 / 1048576.0);
+            println!(
+                "  case {} ({}D), kernel {:?}, h = {:.4e} m (h/dx = {})",
+                case.name, case.dimension, case.numerics.kernel, p.h, case.resolution.h_over_dx
+            );
+            println!(
+                "  particles: {} soil, {} boundary; {:.1} neighbours per soil particle",
+                p.soil, p.boundary, p.mean_neighbours
+            );
+            println!(
+                "  time step {:.3e} s at rest -> about {} steps to t = {} s",
+                p.dt, p.steps, case.time.end
+            );
+            println!(
+                "  estimated wall time {:.0} s on {} threads (one timed step), memory about {:.1} MiB",
+                p.estimated_wall_s,
+                rayon::current_num_threads(),
+                p.estimated_memory_bytes as f64 / 1048576.0
+            );
             Ok(())
         }
     }

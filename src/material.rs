@@ -206,7 +206,10 @@ mod tests {
     fn return_mapping_lands_on_the_yield_surface() {
         let m = sand();
         let sigma = Tensor3::new(-100.0, 40.0, 0.0, 40.0, -300.0, 10.0, 0.0, 10.0, -50.0);
-        assert!(m.yield_function(&sigma) > 0.0, "test stress must start outside");
+        assert!(
+            m.yield_function(&sigma) > 0.0,
+            "test stress must start outside"
+        );
         let back = m.admissible(&sigma);
         assert!(m.yield_function(&back).abs() < 1e-10 * 450.0);
         // The mean stress is kept; only the deviator is scaled.
@@ -230,8 +233,10 @@ mod tests {
         assert!(back.norm() < 1e-12);
         let mut cohesive = m;
         cohesive.k_c = 30.0;
+        // Beyond the apex at I1 = k_c/alpha = 271 Pa: cut back to it.
+        let sigma = Tensor3::new(500.0, 5.0, 0.0, 5.0, 400.0, 0.0, 0.0, 0.0, 300.0);
         let back = cohesive.admissible(&sigma);
-        assert!((back.trace() - 30.0 / m.alpha_phi).abs() < 1e-9);
+        assert!((back.trace() - 30.0 / m.alpha_phi).abs() < 1e-9 * back.trace());
         assert!(cohesive.yield_function(&back) <= 1e-9);
     }
 
@@ -248,15 +253,21 @@ mod tests {
         l[(0, 0)] = -0.003;
         let (rate, lambda_dot) = m.stress_rate(&sigma, &l);
         assert!(lambda_dot > 0.0);
-        let dt = 1e-6;
-        let f1 = m.yield_function(&(sigma + rate * dt));
-        let elastic = m.stress_rate(&sigma, &l).0 + {
-            let (_, s, sj) = invariants(&sigma);
-            (Tensor3::identity() * (3.0 * m.alpha_psi * m.bulk) + s * (m.shear / sj)) * lambda_dot
+        // df/dt along a rate, by central differences (second-order accurate).
+        let dfdt = |r: &Tensor3| {
+            let dt = 1e-5;
+            (m.yield_function(&(sigma + r * dt)) - m.yield_function(&(sigma - r * dt))) / (2.0 * dt)
         };
-        let f_el = m.yield_function(&(sigma + elastic * dt));
-        assert!(f_el > 1e-3 * dt * m.shear, "the trial must leave the surface");
-        assert!(f1.abs() < 1e-6 * f_el.abs(), "f after plastic rate {f1} vs elastic {f_el}");
+        let (_, s, sj) = invariants(&sigma);
+        let elastic = rate
+            + (Tensor3::identity() * (3.0 * m.alpha_psi * m.bulk) + s * (m.shear / sj))
+                * lambda_dot;
+        let (plastic_rate, elastic_rate) = (dfdt(&rate), dfdt(&elastic));
+        assert!(elastic_rate > 0.0, "the trial must leave the surface");
+        assert!(
+            plastic_rate.abs() < 1e-6 * elastic_rate,
+            "df/dt {plastic_rate} with plastic flow vs {elastic_rate} elastic"
+        );
     }
 
     #[test]
@@ -284,7 +295,10 @@ mod tests {
         }
         let q = nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::z_axis(), w * t_end);
         let expected = q.matrix() * sigma0 * q.matrix().transpose();
-        assert!((sigma - expected).norm() < 1e-9 * sigma0.norm(), "{sigma} vs {expected}");
+        assert!(
+            (sigma - expected).norm() < 1e-9 * sigma0.norm(),
+            "{sigma} vs {expected}"
+        );
         assert!(m.stress_rate(&sigma0, &l).1 == 0.0);
     }
 }

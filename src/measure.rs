@@ -121,7 +121,11 @@ pub fn read_points(path: &std::path::Path) -> Result<Vec<(Real, Real)>, String> 
             let mut it = l.split(',').map(|v| v.trim().parse::<Real>());
             match (it.next(), it.next()) {
                 (Some(Ok(x)), Some(Ok(z))) => Ok((x, z)),
-                _ => Err(format!("{}: line {}: expected `x,z` numbers", path.display(), n + 1)),
+                _ => Err(format!(
+                    "{}: line {}: expected `x,z` numbers",
+                    path.display(),
+                    n + 1
+                )),
             }
         })
         .collect()
@@ -187,7 +191,13 @@ mod tests {
     fn profile_front_ignores_thrown_particles() {
         let mut soil = Soil::<2>::default();
         for k in 0..10 {
-            soil.push(Vector::<2>::new(0.005 + 0.01 * k as Real, 0.005), 1.0, 1.0, Tensor3::zeros(), 0);
+            soil.push(
+                Vector::<2>::new(0.005 + 0.01 * k as Real, 0.005),
+                1.0,
+                1.0,
+                Tensor3::zeros(),
+                0,
+            );
         }
         soil.push(Vector::<2>::new(0.5, 0.005), 1.0, 1.0, Tensor3::zeros(), 0);
         let p = Profile::surface(&soil, 0.01);

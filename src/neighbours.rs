@@ -136,7 +136,11 @@ mod tests {
             .map(|_| Vector::<3>::new(rnd(), rnd() * 0.5, rnd() * 0.3))
             .collect();
         let radius = 0.07;
-        let mut cl = CellList::new(Vector::<3>::zeros(), Vector::<3>::new(1.0, 0.5, 0.3), radius);
+        let mut cl = CellList::new(
+            Vector::<3>::zeros(),
+            Vector::<3>::new(1.0, 0.5, 0.3),
+            radius,
+        );
         cl.build(&pts);
         for (i, xi) in pts.iter().enumerate().step_by(37) {
             let mut found = Vec::new();

@@ -117,12 +117,25 @@ pub fn artificial_stress<const D: usize>(sigma: &Tensor3, rho: Real, epsilon: Re
     let s = in_plane::<D>(sigma);
     // All eigenvalues are <= 0 when every Gershgorin disc lies left of zero:
     // the common compressed state costs no decomposition.
-    let compressed = (0..D).all(|r| s[(r, r)] + (0..D).filter(|&c| c != r).map(|c| s[(r, c)].abs()).sum::<Real>() <= 0.0);
+    let compressed = (0..D).all(|r| {
+        s[(r, r)]
+            + (0..D)
+                .filter(|&c| c != r)
+                .map(|c| s[(r, c)].abs())
+                .sum::<Real>()
+            <= 0.0
+    });
     if compressed || epsilon == 0.0 {
         return Matrix::<D>::zeros();
     }
     let (eta, q) = symmetric_eigen(&s);
-    let r = eta.map(|e| if e > 0.0 { -epsilon * e / (rho * rho) } else { 0.0 });
+    let r = eta.map(|e| {
+        if e > 0.0 {
+            -epsilon * e / (rho * rho)
+        } else {
+            0.0
+        }
+    });
     q * Matrix::<D>::from_diagonal(&r) * q.transpose()
 }
 
@@ -157,7 +170,6 @@ impl<const D: usize> Model<'_, D> {
         }
         sums.acc += bracket * grad * j.mass;
     }
-
 
     /// Computes every soil particle's rates at the current state. `soil_cells`
     /// must have been built over `soil.x`; `art` is scratch space.

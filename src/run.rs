@@ -123,7 +123,12 @@ impl<'a, const D: usize> Runner<'a, D> {
         Ok(())
     }
 
-    fn finish(&self, status: Status, diagnosis: Option<String>, wall: Real) -> anyhow::Result<Summary> {
+    fn finish(
+        &self,
+        status: Status,
+        diagnosis: Option<String>,
+        wall: Real,
+    ) -> anyhow::Result<Summary> {
         let sim = &self.sim;
         write_particles(
             &self.path("final.csv"),
@@ -169,7 +174,13 @@ impl<'a, const D: usize> Runner<'a, D> {
         let measured_surface = reference.map(|r| read(&r.surface)).transpose()?.flatten();
         let measured_failure = reference.map(|r| read(&r.failure)).transpose()?.flatten();
         let errors = measured_surface.as_ref().map(|s| {
-            ReferenceErrors::new(&surface, Some(&failure), s, measured_failure.as_deref(), threshold)
+            ReferenceErrors::new(
+                &surface,
+                Some(&failure),
+                s,
+                measured_failure.as_deref(),
+                threshold,
+            )
         });
         let particles: Vec<(Real, Real, bool)> = (0..sim.soil.len())
             .map(|i| {
@@ -241,10 +252,11 @@ fn plan_dim<const D: usize>(case: &Case) -> Plan {
     let dt = sim.dt;
     let steps = (case.time.end / dt).ceil() as u64;
     let neighbours = sim.mean_neighbours();
-    let per_soil = 2 * (std::mem::size_of::<Vector<D>>() * 3
-        + std::mem::size_of::<Tensor3>()
-        + 3 * std::mem::size_of::<Real>()
-        + 2)
+    let per_soil = 2
+        * (std::mem::size_of::<Vector<D>>() * 3
+            + std::mem::size_of::<Tensor3>()
+            + 3 * std::mem::size_of::<Real>()
+            + 2)
         + std::mem::size_of::<Rate<D>>()
         + std::mem::size_of::<Matrix<D>>()
         + 8;

@@ -34,7 +34,10 @@ pub struct Simulation<const D: usize> {
 
 impl<const D: usize> Simulation<D> {
     pub fn new(case: Case) -> Self {
-        assert_eq!(case.dimension, D, "case dimension and solver dimension differ");
+        assert_eq!(
+            case.dimension, D,
+            "case dimension and solver dimension differ"
+        );
         let soil = geometry::soil::<D>(&case);
         let walls = geometry::walls::<D>(&case);
         let h = case.resolution.h_over_dx * case.resolution.dx;
@@ -78,7 +81,11 @@ impl<const D: usize> Simulation<D> {
             kernel: self.kernel,
             materials: &self.materials,
             gravity: Vector::<D>::from_fn(|k, _| {
-                if k == D - 1 { -self.case.numerics.gravity } else { 0.0 }
+                if k == D - 1 {
+                    -self.case.numerics.gravity
+                } else {
+                    0.0
+                }
             }),
             artificial_stress: a,
             inv_w_dx: 1.0 / self.kernel.w(self.case.resolution.dx),

@@ -117,7 +117,9 @@ mod tests {
         let (eta, q) = symmetric_eigen(&a);
         let mut e: Vec<Real> = eta.iter().copied().collect();
         e.sort_by(|x, y| x.partial_cmp(y).unwrap());
-        assert!((e[0] + 5.0).abs() < 1e-12 && (e[1] - 2.0).abs() < 1e-12 && (e[2] - 2.0).abs() < 1e-12);
+        assert!(
+            (e[0] + 5.0).abs() < 1e-12 && (e[1] - 2.0).abs() < 1e-12 && (e[2] - 2.0).abs() < 1e-12
+        );
         assert!((reconstruct(&eta, &q) - a).norm() < 1e-12);
         assert!((q.transpose() * q - Matrix::<3>::identity()).norm() < 1e-12);
         // All three equal: a multiple of the identity is returned untouched.
@@ -129,7 +131,9 @@ mod tests {
     fn eigen_random_symmetric_matches_nalgebra() {
         let mut seed: u64 = 12345;
         let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((seed >> 11) as Real / (1u64 << 53) as Real) * 2.0 - 1.0
         };
         for _ in 0..1000 {

@@ -72,33 +72,69 @@ fn good_case_passes_check() {
 
 #[test]
 fn malformed_toml_is_rejected() {
-    assert_rejected(&GOOD.replace("dx = 0.01", "dx = = 0.01"), &[], &["malformed TOML", "line 5"]);
+    assert_rejected(
+        &GOOD.replace("dx = 0.01", "dx = = 0.01"),
+        &[],
+        &["malformed TOML", "line 5"],
+    );
 }
 
 #[test]
 fn unknown_key_is_rejected() {
-    assert_rejected(&GOOD.replace("dx = 0.01", "dx = 0.01\nspacing = 2"), &[], &["resolution", "unknown field `spacing`"]);
-    assert_rejected(GOOD, &["--set", "time.ending=1"], &["time", "unknown field `ending`"]);
+    assert_rejected(
+        &GOOD.replace("dx = 0.01", "dx = 0.01\nspacing = 2"),
+        &[],
+        &["resolution", "unknown field `spacing`"],
+    );
+    assert_rejected(
+        GOOD,
+        &["--set", "time.ending=1"],
+        &["time", "unknown field `ending`"],
+    );
 }
 
 #[test]
 fn missing_key_is_rejected() {
-    assert_rejected(&GOOD.replace("density = 2000.0\n", ""), &[], &["material", "missing field `density`"]);
-    assert_rejected(&GOOD.replace("[time]\nend = 0.01\n", ""), &[], &["missing field `time`"]);
+    assert_rejected(
+        &GOOD.replace("density = 2000.0\n", ""),
+        &[],
+        &["material", "missing field `density`"],
+    );
+    assert_rejected(
+        &GOOD.replace("[time]\nend = 0.01\n", ""),
+        &[],
+        &["missing field `time`"],
+    );
 }
 
 #[test]
 fn out_of_range_values_are_rejected() {
     for (set, key, expected) in [
         ("resolution.dx=-0.01", "resolution.dx", "> 0"),
-        ("material.friction_angle=95", "material.friction_angle", "[0, 90)"),
-        ("material.poisson_ratio=0.6", "material.poisson_ratio", "[0, 0.5)"),
-        ("material.youngs_modulus=0", "material.youngs_modulus", "> 0"),
+        (
+            "material.friction_angle=95",
+            "material.friction_angle",
+            "[0, 90)",
+        ),
+        (
+            "material.poisson_ratio=0.6",
+            "material.poisson_ratio",
+            "[0, 0.5)",
+        ),
+        (
+            "material.youngs_modulus=0",
+            "material.youngs_modulus",
+            "> 0",
+        ),
         ("dimension=4", "dimension", "2 or 3"),
     ] {
         assert_rejected(GOOD, &["--set", set], &[key, expected]);
     }
-    assert_rejected(GOOD, &["--set", "material.density=\"heavy\""], &["material.density", "invalid type"]);
+    assert_rejected(
+        GOOD,
+        &["--set", "material.density=\"heavy\""],
+        &["material.density", "invalid type"],
+    );
 }
 
 #[test]
@@ -108,7 +144,12 @@ fn every_shipped_case_passes_check() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
             let out = talus(&["check", path.to_str().unwrap()]);
-            assert!(out.status.success(), "{}: {}", path.display(), String::from_utf8_lossy(&out.stderr));
+            assert!(
+                out.status.success(),
+                "{}: {}",
+                path.display(),
+                String::from_utf8_lossy(&out.stderr)
+            );
             n += 1;
         }
     }
@@ -122,8 +163,16 @@ fn read(p: &Path) -> String {
 /// Checks a raw appended .vtu: every declared array's byte count sits at its offset.
 fn assert_valid_vtu(path: &Path, points: usize) {
     let bytes = std::fs::read(path).unwrap();
-    let start = bytes.windows(22).position(|w| w == b"encoding=\"raw\">_").map(|p| p + 16)
-        .or_else(|| bytes.windows(16).position(|w| w == b"encoding=\"raw\">_").map(|p| p + 16))
+    let start = bytes
+        .windows(22)
+        .position(|w| w == b"encoding=\"raw\">_")
+        .map(|p| p + 16)
+        .or_else(|| {
+            bytes
+                .windows(16)
+                .position(|w| w == b"encoding=\"raw\">_")
+                .map(|p| p + 16)
+        })
         .expect("appended data");
     let head = String::from_utf8_lossy(&bytes[..start]);
     assert!(head.contains(&format!("NumberOfPoints=\"{points}\"")));
@@ -140,7 +189,11 @@ fn assert_valid_vtu(path: &Path, points: usize) {
         };
         let comps: usize = attr("NumberOfComponents").parse().unwrap();
         let offset: usize = attr("offset").parse().unwrap();
-        let len = u64::from_le_bytes(bytes[start + offset..start + offset + 8].try_into().unwrap()) as usize;
+        let len = u64::from_le_bytes(
+            bytes[start + offset..start + offset + 8]
+                .try_into()
+                .unwrap(),
+        ) as usize;
         assert_eq!(len, points * comps * size, "array {}", attr("Name"));
         arrays += 1;
     }
@@ -156,15 +209,29 @@ fn coarse_bui2008_run_writes_outputs_and_lands_near_the_experiment() {
     let dir = tempfile::tempdir().unwrap();
     let out_dir = dir.path().join("bui");
     let out = talus(&[
-        "run", "cases/bui2008.toml", "--set", "resolution.dx=0.005", "--set", "time.end=0.8",
-        "--out", out_dir.to_str().unwrap(), "--quiet",
+        "run",
+        "cases/bui2008.toml",
+        "--set",
+        "resolution.dx=0.005",
+        "--set",
+        "time.end=0.8",
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--quiet",
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let summary: serde_json::Value = serde_json::from_str(&read(&out_dir.join("summary.json"))).unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(&out_dir.join("summary.json"))).unwrap();
     assert_eq!(summary["status"], "completed");
     assert_eq!(summary["particles"]["soil"], 800);
     let front = summary["headline"]["front_m"].as_f64().unwrap();
-    let rms = summary["headline"]["reference"]["surface_rms_m"].as_f64().unwrap();
+    let rms = summary["headline"]["reference"]["surface_rms_m"]
+        .as_f64()
+        .unwrap();
     println!("coarse Bui: front {front} m, surface RMS {rms} m");
     assert!((front - 0.442).abs() / 0.442 < 0.05, "front {front}");
     assert!(rms < 0.004, "surface RMS {rms}");
@@ -173,7 +240,10 @@ fn coarse_bui2008_run_writes_outputs_and_lands_near_the_experiment() {
 
     let fin = read(&out_dir.join("final.csv"));
     let mut lines = fin.lines();
-    assert_eq!(lines.next().unwrap(), "x,y,z,vx,vy,vz,rho,p,sxx,syy,szz,sxy,sxz,syz,adps,material,kind");
+    assert_eq!(
+        lines.next().unwrap(),
+        "x,y,z,vx,vy,vz,rho,p,sxx,syy,szz,sxy,sxz,syz,adps,material,kind"
+    );
     let rows: Vec<&str> = lines.collect();
     let boundary = summary["particles"]["boundary"].as_u64().unwrap() as usize;
     assert_eq!(rows.len(), 800 + boundary);
@@ -182,7 +252,11 @@ fn coarse_bui2008_run_writes_outputs_and_lands_near_the_experiment() {
 
     let series = read(&out_dir.join("series.csv"));
     assert!(series.starts_with("t,step,dt,kinetic_energy,max_speed,front"));
-    assert_eq!(series.lines().count(), 1 + 17, "frames at 0, 0.05, ..., 0.8 s");
+    assert_eq!(
+        series.lines().count(),
+        1 + 17,
+        "frames at 0, 0.05, ..., 0.8 s"
+    );
     let pvd = read(&out_dir.join("frames.pvd"));
     assert_eq!(pvd.matches("<DataSet").count(), 17);
     assert_valid_vtu(&out_dir.join("frames/frame_0016.vtu"), 800 + boundary);

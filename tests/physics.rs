@@ -72,7 +72,10 @@ fn elastic_wave_travels_at_the_p_wave_speed() {
     let (t2, z2) = (sim.time, peak(&sim));
     let speed = (z2 - z1) / (t2 - t1);
     let error = (speed - c).abs() / c;
-    println!("pulse {z1:.4} m -> {z2:.4} m: speed {speed:.3} m/s, c_s {c:.3} m/s, error {:.2} %", 100.0 * error);
+    println!(
+        "pulse {z1:.4} m -> {z2:.4} m: speed {speed:.3} m/s, c_s {c:.3} m/s, error {:.2} %",
+        100.0 * error
+    );
     assert!(error < 0.025, "pulse speed {speed} vs c_s {c}");
 }
 
@@ -89,9 +92,15 @@ fn column_at_rest_stays_at_rest() {
     let max_disp = (0..sim.soil.len())
         .map(|i| (sim.soil.x[i] - sim.soil.x0[i]).norm())
         .fold(0.0, Real::max);
-    println!("max speed {:.2e} m/s, max displacement {max_disp:.2e} m", sim.max_speed());
+    println!(
+        "max speed {:.2e} m/s, max displacement {max_disp:.2e} m",
+        sim.max_speed()
+    );
     assert!(sim.max_speed() < 5e-3, "max speed {}", sim.max_speed());
-    assert!(max_disp < 0.2 * sim.case.resolution.dx, "max displacement {max_disp}");
+    assert!(
+        max_disp < 0.2 * sim.case.resolution.dx,
+        "max displacement {max_disp}"
+    );
     // Vertical stress against the geostatic profile, over the interior particles.
     let mut err2 = 0.0;
     let mut n = 0.0;
@@ -104,20 +113,31 @@ fn column_at_rest_stays_at_rest() {
         }
     }
     let rms = (err2 / n).sqrt() / (rho * g * h);
-    println!("vertical stress RMS deviation from geostatic: {:.2} % of rho g H", 100.0 * rms);
-    assert!(rms < 0.05, "stress deviates {rms} of rho g H from geostatic");
+    println!(
+        "vertical stress RMS deviation from geostatic: {:.2} % of rho g H",
+        100.0 * rms
+    );
+    assert!(
+        rms < 0.05,
+        "stress deviates {rms} of rho g H from geostatic"
+    );
 }
 
 /// Without walls and gravity, the pair forces are antisymmetric: total momentum
 /// is conserved to rounding while the block deforms plastically; mass is constant.
 #[test]
 fn momentum_and_mass_are_conserved() {
-    let case = common::case(common::COLUMN_2D, &["numerics.gravity=0.0", "initial_stress.state=\"zero\""]);
+    let case = common::case(
+        common::COLUMN_2D,
+        &["numerics.gravity=0.0", "initial_stress.state=\"zero\""],
+    );
     let mut sim = Simulation::<2>::new(case);
     sim.set_walls(Walls::default());
     let mut seed: u64 = 99;
     for i in 0..sim.soil.len() {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         let a = (seed >> 11) as Real / (1u64 << 53) as Real;
         let x = sim.soil.x[i];
         // A shearing, spinning, expanding field plus noise.
@@ -125,14 +145,26 @@ fn momentum_and_mass_are_conserved() {
     }
     let p0 = sim.momentum();
     let m0: Real = sim.soil.mass.iter().sum();
-    let scale: Real = sim.soil.mass.iter().zip(&sim.soil.v).map(|(m, v)| m * v.norm()).sum();
+    let scale: Real = sim
+        .soil
+        .mass
+        .iter()
+        .zip(&sim.soil.v)
+        .map(|(m, v)| m * v.norm())
+        .sum();
     run_to(&mut sim, 0.02);
     let p1 = sim.momentum();
     let m1: Real = sim.soil.mass.iter().sum();
-    println!("momentum drift {:.2e} of sum m|v|", (p1 - p0).norm() / scale);
+    println!(
+        "momentum drift {:.2e} of sum m|v|",
+        (p1 - p0).norm() / scale
+    );
     assert!((p1 - p0).norm() < 1e-11 * scale, "momentum {p0} -> {p1}");
     assert_eq!(m0, m1);
-    assert!(sim.soil.adps.iter().any(|&e| e > 0.0), "the block should yield somewhere");
+    assert!(
+        sim.soil.adps.iter().any(|&e| e > 0.0),
+        "the block should yield somewhere"
+    );
 }
 
 /// In a closed tank without gravity, stirred soil keeps its mass, stays inside
@@ -141,7 +173,11 @@ fn momentum_and_mass_are_conserved() {
 fn closed_box_keeps_mass_and_dissipates() {
     let case = common::case(
         common::COLUMN_2D,
-        &["numerics.gravity=0.0", "initial_stress.state=\"zero\"", "domain.height=0.2"],
+        &[
+            "numerics.gravity=0.0",
+            "initial_stress.state=\"zero\"",
+            "domain.height=0.2",
+        ],
     );
     let mut sim = Simulation::<2>::new(case);
     for i in 0..sim.soil.len() {
@@ -155,7 +191,10 @@ fn closed_box_keeps_mass_and_dissipates() {
     println!("kinetic energy {e0:.3e} -> {e1:.3e} J/m");
     assert!(e1 < 0.5 * e0);
     assert_eq!(m0, sim.soil.mass.iter().sum::<Real>());
-    let (lo, hi) = sim.soil.x.iter().fold((Vector::<2>::repeat(1.0), Vector::<2>::repeat(-1.0)), |(lo, hi), x| (lo.inf(x), hi.sup(x)));
+    let (lo, hi) = sim.soil.x.iter().fold(
+        (Vector::<2>::repeat(1.0), Vector::<2>::repeat(-1.0)),
+        |(lo, hi), x| (lo.inf(x), hi.sup(x)),
+    );
     println!("soil spans {lo:?} to {hi:?}");
     assert!(lo[0] > -0.001 && hi[0] < 0.051 && lo[1] > -0.001);
 }
@@ -164,7 +203,10 @@ fn closed_box_keeps_mass_and_dissipates() {
 #[test]
 fn results_do_not_depend_on_thread_count() {
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| {
             let mut sim = Simulation::<2>::new(common::bui2008(&["resolution.dx=0.0025"]));
             for _ in 0..300 {
@@ -176,7 +218,10 @@ fn results_do_not_depend_on_thread_count() {
     let (x1, s1, t1) = run(1);
     let (x2, s2, t2) = run(2);
     assert_eq!(t1, t2);
-    assert!(x1 == x2 && s1 == s2, "states differ between 1 and 2 threads");
+    assert!(
+        x1 == x2 && s1 == s2,
+        "states differ between 1 and 2 threads"
+    );
 }
 
 /// A non-finite state stops the step with a diagnosis and keeps the last good state.
@@ -211,5 +256,35 @@ fn three_dimensional_column_collapses() {
     let front = sim.soil.x.iter().map(|x| x[0]).fold(0.0, Real::max);
     println!("3D front after 0.15 s: {front:.4} m");
     assert!(front > 0.06, "the column should spread, front {front}");
-    assert!(sim.soil.x.iter().all(|x| x[1] > -0.001 && x[1] < 0.021 && x[2] > -0.001));
+    assert!(
+        sim.soil
+            .x
+            .iter()
+            .all(|x| x[1] > -0.001 && x[1] < 0.021 && x[2] > -0.001)
+    );
+}
+
+/// A stage changes the material at its time, and the step lands on that time.
+#[test]
+fn stages_change_the_material_at_their_time() {
+    let text = format!(
+        "{}\n[[stages]]\ntime = 0.01\nfriction_angle = 10.0\ncohesion = 500.0\n",
+        common::COLUMN_2D
+    );
+    let mut sim = Simulation::<2>::new(common::case(&text, &[]));
+    let before = sim.materials[0];
+    let mut hit = false;
+    while sim.time < 0.02 {
+        sim.step().unwrap();
+        hit |= (sim.time - 0.01).abs() < 1e-15;
+        if sim.time < 0.01 {
+            assert_eq!(sim.materials[0].alpha_phi, before.alpha_phi);
+        }
+    }
+    sim.step().unwrap();
+    let (alpha, k_c) = talus::material::DpFit::PlaneStrain.constants(10.0, 500.0);
+    assert!(hit, "no step ended at the stage time");
+    assert_eq!(sim.materials[0].alpha_phi, alpha);
+    assert_eq!(sim.materials[0].k_c, k_c);
+    assert_eq!(sim.case.material.friction_angle, 10.0);
 }

@@ -41,7 +41,9 @@ fn lattice<const D: usize>(lo: Vector<D>, hi: Vector<D>, dx: Real, mut f: impl F
     }
     let mut k = [0usize; D];
     loop {
-        f(Vector::<D>::from_fn(|a, _| lo[a] + (k[a] as Real + 0.5) * dx));
+        f(Vector::<D>::from_fn(|a, _| {
+            lo[a] + (k[a] as Real + 0.5) * dx
+        }));
         let mut a = 0;
         loop {
             if a == D {

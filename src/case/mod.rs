@@ -256,7 +256,12 @@ impl Case {
 
     /// As `load`, from the text of a case; `file` names it in errors and
     /// `dir` resolves its relative paths.
-    pub fn parse(text: &str, file: &str, dir: &Path, overrides: &[String]) -> Result<Case, CaseError> {
+    pub fn parse(
+        text: &str,
+        file: &str,
+        dir: &Path,
+        overrides: &[String],
+    ) -> Result<Case, CaseError> {
         let err = |message: String| CaseError {
             file: file.to_string(),
             message,
@@ -266,13 +271,16 @@ impl Case {
                 .span()
                 .map(|s| text[..s.start].lines().count().max(1))
                 .unwrap_or(0);
-            err(format!("line {line}: malformed TOML: {}", one_line(e.message())))
+            err(format!(
+                "line {line}: malformed TOML: {}",
+                one_line(e.message())
+            ))
         })?;
         for o in overrides {
             apply_override(&mut table, o).map_err(|m| err(format!("--set {o}: {m}")))?;
         }
-        let mut case: Case = serde_path_to_error::deserialize(toml::Value::Table(table))
-            .map_err(|e| {
+        let mut case: Case =
+            serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
                 let key = e.path().to_string();
                 let inner = one_line(&e.into_inner().to_string());
                 if key == "." {
@@ -320,17 +328,45 @@ impl Case {
     fn validate(&self) -> Result<(), String> {
         let mut checks: Vec<(String, Real, Range)> = [
             ("resolution.dx", self.resolution.dx, Range::Positive),
-            ("resolution.h_over_dx", self.resolution.h_over_dx, Range::Closed(0.5, 3.0)),
+            (
+                "resolution.h_over_dx",
+                self.resolution.h_over_dx,
+                Range::Closed(0.5, 3.0),
+            ),
             ("time.end", self.time.end, Range::Positive),
             ("time.cfl", self.time.cfl, Range::OpenClosed(0.0, 1.0)),
-            ("time.force_factor", self.time.force_factor, Range::OpenClosed(0.0, 1.0)),
-            ("time.output_interval", self.time.output_interval, Range::Positive),
-            ("numerics.gravity", self.numerics.gravity, Range::NonNegative),
-            ("numerics.artificial_stress.epsilon", self.numerics.artificial_stress.epsilon, Range::NonNegative),
-            ("numerics.artificial_stress.n", self.numerics.artificial_stress.n, Range::Positive),
+            (
+                "time.force_factor",
+                self.time.force_factor,
+                Range::OpenClosed(0.0, 1.0),
+            ),
+            (
+                "time.output_interval",
+                self.time.output_interval,
+                Range::Positive,
+            ),
+            (
+                "numerics.gravity",
+                self.numerics.gravity,
+                Range::NonNegative,
+            ),
+            (
+                "numerics.artificial_stress.epsilon",
+                self.numerics.artificial_stress.epsilon,
+                Range::NonNegative,
+            ),
+            (
+                "numerics.artificial_stress.n",
+                self.numerics.artificial_stress.n,
+                Range::Positive,
+            ),
             ("column.length", self.column.length, Range::Positive),
             ("column.height", self.column.height, Range::Positive),
-            ("domain.length", self.domain.length, Range::AtLeast(self.column.length)),
+            (
+                "domain.length",
+                self.domain.length,
+                Range::AtLeast(self.column.length),
+            ),
         ]
         .into_iter()
         .map(|(k, v, r)| (k.to_string(), v, r))
@@ -352,12 +388,18 @@ impl Case {
             checks.push(("domain.height".into(), h, Range::Positive));
         }
         if let Some(r) = &self.reference {
-            checks.push(("reference.moved_threshold".into(), r.moved_threshold, Range::Positive));
+            checks.push((
+                "reference.moved_threshold".into(),
+                r.moved_threshold,
+                Range::Positive,
+            ));
         }
         match self.dimension {
             2 => {
                 if self.column.width.is_some() || self.domain.width.is_some() {
-                    return Err("key `column.width` / `domain.width`: only for dimension = 3".into());
+                    return Err(
+                        "key `column.width` / `domain.width`: only for dimension = 3".into(),
+                    );
                 }
                 if self.boundary.side_walls.is_some() {
                     return Err("key `boundary.side_walls`: only for dimension = 3".into());
@@ -393,10 +435,22 @@ fn material_checks(prefix: &str, m: &MaterialParams) -> Vec<(String, Real, Range
     vec![
         (k("density"), m.density, Range::Positive),
         (k("youngs_modulus"), m.youngs_modulus, Range::Positive),
-        (k("poisson_ratio"), m.poisson_ratio, Range::ClosedOpen(0.0, 0.5)),
-        (k("friction_angle"), m.friction_angle, Range::ClosedOpen(0.0, 90.0)),
+        (
+            k("poisson_ratio"),
+            m.poisson_ratio,
+            Range::ClosedOpen(0.0, 0.5),
+        ),
+        (
+            k("friction_angle"),
+            m.friction_angle,
+            Range::ClosedOpen(0.0, 90.0),
+        ),
         (k("cohesion"), m.cohesion, Range::NonNegative),
-        (k("dilatancy_angle"), m.dilatancy_angle, Range::Closed(0.0, m.friction_angle)),
+        (
+            k("dilatancy_angle"),
+            m.dilatancy_angle,
+            Range::Closed(0.0, m.friction_angle),
+        ),
         (k("viscosity_alpha"), m.viscosity_alpha, Range::NonNegative),
     ]
 }
@@ -435,9 +489,7 @@ fn one_line(s: &str) -> String {
 /// Sets `KEY=VALUE` in the table; VALUE is read as a TOML value (a bare word
 /// that is not one becomes a string).
 fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), String> {
-    let (key, raw) = assignment
-        .split_once('=')
-        .ok_or("expected KEY=VALUE")?;
+    let (key, raw) = assignment.split_once('=').ok_or("expected KEY=VALUE")?;
     let key = key.trim();
     let raw = raw.trim();
     let value = format!("v = {raw}")

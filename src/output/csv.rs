@@ -5,8 +5,7 @@ use crate::space::Real;
 use std::path::Path;
 
 /// The header of `final.csv` (DESIGN.md).
-pub const PARTICLE_HEADER: &str =
-    "x,y,z,vx,vy,vz,rho,p,sxx,syy,szz,sxy,sxz,syz,adps,material,kind";
+pub const PARTICLE_HEADER: &str = "x,y,z,vx,vy,vz,rho,p,sxx,syy,szz,sxy,sxz,syz,adps,material,kind";
 
 pub fn write_particles(path: &Path, rows: impl Iterator<Item = Row>) -> std::io::Result<()> {
     atomic_write(path, |w| {

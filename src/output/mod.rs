@@ -34,7 +34,11 @@ pub fn atomic_write(
 
 /// The physical (x, y, z) of a simulation vector: in 2D the plane is x-z and y = 0.
 pub fn xyz<const D: usize>(v: &Vector<D>) -> [Real; 3] {
-    if D == 2 { [v[0], 0.0, v[1]] } else { [v[0], v[1], v[2]] }
+    if D == 2 {
+        [v[0], 0.0, v[1]]
+    } else {
+        [v[0], v[1], v[2]]
+    }
 }
 
 /// Stress components in the order `sxx, syy, szz, sxy, sxz, syz`. In 2D the
@@ -42,7 +46,14 @@ pub fn xyz<const D: usize>(v: &Vector<D>) -> [Real; 3] {
 /// stress `syy` is the plane-strain out-of-plane stress and whose shears are 0.
 pub fn stress6<const D: usize>(s: &Tensor3) -> [Real; 6] {
     let (x, y, z) = if D == 2 { (0, 2, 1) } else { (0, 1, 2) };
-    [s[(x, x)], s[(y, y)], s[(z, z)], s[(x, y)], s[(x, z)], s[(y, z)]]
+    [
+        s[(x, x)],
+        s[(y, y)],
+        s[(z, z)],
+        s[(x, y)],
+        s[(x, z)],
+        s[(y, z)],
+    ]
 }
 
 /// One particle as the output files see it.

@@ -94,7 +94,10 @@ pub fn write_profile_png(path: &Path, plot: &ProfilePlot) -> Result<(), String> 
         }
         if let Some(m) = plot.measured_failure {
             chart
-                .draw_series(m.iter().map(|&p| TriangleMarker::new(p, 6, MAGENTA.filled())))
+                .draw_series(
+                    m.iter()
+                        .map(|&p| TriangleMarker::new(p, 6, MAGENTA.filled())),
+                )
                 .map_err(|e| e.to_string())?
                 .label("experiment: failure line")
                 .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, MAGENTA.filled()));

@@ -34,6 +34,9 @@ length = 0.05
 /// The shipped Bui et al. 2008 case.
 pub fn bui2008(overrides: &[&str]) -> Case {
     let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    Case::load(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/cases/bui2008.toml")), &o)
-        .unwrap_or_else(|e| panic!("{e}"))
+    Case::load(
+        Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/cases/bui2008.toml")),
+        &o,
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
 }
