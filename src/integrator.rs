@@ -26,12 +26,12 @@ use rayon::prelude::*;
 pub struct Diverged(pub String);
 
 impl<const D: usize> Simulation<D> {
-    /// Fills `self.rates` for the state in `which` (the current or the scratch state).
+    /// Fills `self.rates` for the current state or, with `scratch`, the scratch state.
     fn evaluate(&mut self, scratch: bool) {
         let state = if scratch { &self.scratch } else { &self.soil };
         self.soil_cells.build(&state.x);
         let mut rates = std::mem::take(&mut self.rates);
-        let mut art = std::mem::take(&mut self.art);
+        let mut sides = std::mem::take(&mut self.sides);
         let model = self.model();
         let state = if scratch { &self.scratch } else { &self.soil };
         model.rates(
@@ -39,11 +39,11 @@ impl<const D: usize> Simulation<D> {
             &self.walls,
             &self.soil_cells,
             &self.wall_cells,
-            &mut art,
+            &mut sides,
             &mut rates,
         );
         self.rates = rates;
-        self.art = art;
+        self.sides = sides;
     }
 
     /// The stable time step for the current rates (PHYSICS.md section 8).

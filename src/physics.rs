@@ -93,8 +93,8 @@ impl<const D: usize> Default for Rate<D> {
 }
 
 /// One side of a pair, as the pair function sees it.
-#[derive(Clone, Copy)]
-struct Side<const D: usize> {
+#[derive(Clone, Copy, Debug)]
+pub struct Side<const D: usize> {
     v: Vector<D>,
     rho: Real,
     mass: Real,
@@ -102,6 +102,8 @@ struct Side<const D: usize> {
     art: Matrix<D>,
     sound_speed: Real,
     alpha: Real,
+    /// Whether `art` is not zero (most compressed particles have none).
+    stretched: bool,
 }
 
 /// Running sums of particle i over its neighbours.
@@ -164,7 +166,7 @@ impl<const D: usize> Model<'_, D> {
                 bracket[(d, d)] -= pi;
             }
         }
-        if self.artificial_stress.epsilon != 0.0 {
+        if i.stretched || j.stretched {
             let f = self.kernel.w(r) * self.inv_w_dx;
             bracket += (i.art + j.art) * f.powf(self.artificial_stress.n);
         }
@@ -172,36 +174,39 @@ impl<const D: usize> Model<'_, D> {
     }
 
     /// Computes every soil particle's rates at the current state. `soil_cells`
-    /// must have been built over `soil.x`; `art` is scratch space.
+    /// must have been built over `soil.x`; `sides` is scratch space.
     pub fn rates(
         &self,
         soil: &Soil<D>,
         walls: &Walls<D>,
         soil_cells: &CellList<D>,
         wall_cells: &CellList<D>,
-        art: &mut Vec<Matrix<D>>,
+        sides: &mut Vec<Side<D>>,
         out: &mut [Rate<D>],
     ) {
+        // Per-particle pre-pass: what neighbours read, contiguous, with the
+        // artificial stress decomposed once per particle.
         let eps = self.artificial_stress.epsilon;
-        art.resize(soil.len(), Matrix::<D>::zeros());
-        art.par_iter_mut()
-            .zip(soil.sigma.par_iter().zip(soil.rho.par_iter()))
-            .for_each(|(a, (s, &rho))| *a = artificial_stress::<D>(s, rho, eps));
-        let art = &*art;
-        let side = |j: usize| {
-            let m = &self.materials[soil.material[j] as usize];
-            Side {
-                v: soil.v[j],
-                rho: soil.rho[j],
-                mass: soil.mass[j],
-                sigma: in_plane::<D>(&soil.sigma[j]),
-                art: art[j],
-                sound_speed: m.sound_speed,
-                alpha: m.viscosity_alpha,
-            }
-        };
+        (0..soil.len())
+            .into_par_iter()
+            .map(|j| {
+                let m = &self.materials[soil.material[j] as usize];
+                let art = artificial_stress::<D>(&soil.sigma[j], soil.rho[j], eps);
+                Side {
+                    v: soil.v[j],
+                    rho: soil.rho[j],
+                    mass: soil.mass[j],
+                    sigma: in_plane::<D>(&soil.sigma[j]),
+                    art,
+                    sound_speed: m.sound_speed,
+                    alpha: m.viscosity_alpha,
+                    stretched: art != Matrix::<D>::zeros(),
+                }
+            })
+            .collect_into_vec(sides);
+        let sides = &*sides;
         out.par_iter_mut().enumerate().for_each(|(i, rate)| {
-            let me = side(i);
+            let me = sides[i];
             let xi = soil.x[i];
             let mut sums = Sums {
                 drho: 0.0,
@@ -210,7 +215,7 @@ impl<const D: usize> Model<'_, D> {
             };
             soil_cells.for_each_candidate(&xi, |j| {
                 if j != i {
-                    self.interact(&(xi - soil.x[j]), &me, &side(j), &mut sums);
+                    self.interact(&(xi - soil.x[j]), &me, &sides[j], &mut sums);
                 }
             });
             wall_cells.for_each_candidate(&xi, |j| {

@@ -6,8 +6,8 @@ use crate::kernel::Kernel;
 use crate::material::DruckerPrager;
 use crate::neighbours::CellList;
 use crate::particles::{Soil, Walls};
-use crate::physics::{Model, Rate};
-use crate::space::{Matrix, Real, Vector};
+use crate::physics::{Model, Rate, Side};
+use crate::space::{Real, Vector};
 
 pub struct Simulation<const D: usize> {
     pub case: Case,
@@ -29,7 +29,7 @@ pub struct Simulation<const D: usize> {
     /// The state being computed (the half step, then the next step).
     pub(crate) scratch: Soil<D>,
     pub(crate) rates: Vec<Rate<D>>,
-    pub(crate) art: Vec<Matrix<D>>,
+    pub(crate) sides: Vec<Side<D>>,
 }
 
 impl<const D: usize> Simulation<D> {
@@ -53,7 +53,7 @@ impl<const D: usize> Simulation<D> {
             wall_cells,
             scratch: soil.clone(),
             rates: vec![Rate::default(); n],
-            art: Vec::with_capacity(n),
+            sides: Vec::with_capacity(n),
             case,
             soil,
             walls,
