@@ -94,7 +94,7 @@ fn execute(command: Command) -> anyhow::Result<()> {
             )?;
             let h = &s.headline;
             println!(
-                "{}: {:?} at t = {:.4} s after {} steps in {:.1} s ({:.3e} particle-steps/s); front {:.4} m, height at wall {:.4} m; outputs in {}",
+                "{}: {} at t = {:.4} s after {} steps in {:.1} s ({:.3e} particle-steps/s); front {:.4} m, height at wall {:.4} m; outputs in {}",
                 s.case,
                 s.status,
                 s.simulated_time_s,
@@ -120,9 +120,9 @@ fn execute(command: Command) -> anyhow::Result<()> {
             match s.status {
                 talus::output::summary::Status::Completed => Ok(()),
                 status => anyhow::bail!(
-                    "run {:?}: {}",
+                    "run {}: {}",
                     status,
-                    s.diagnosis.unwrap_or_else(|| "stopped by the user".into())
+                    s.diagnosis.unwrap_or_else(|| "stopped by a signal (outputs written)".into())
                 ),
             }
         }

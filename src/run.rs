@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-/// Set by Ctrl-C: the run stops at the end of the step with status `interrupted`.
+/// Set by Ctrl-C or SIGTERM: the run stops at the end of the step with status `interrupted`.
 pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
 pub struct RunOptions {

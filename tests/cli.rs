@@ -16,25 +16,8 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-const GOOD: &str = r#"
-name = "cli"
-dimension = 2
-[resolution]
-dx = 0.01
-[time]
-end = 0.01
-[material]
-density = 2000.0
-youngs_modulus = 1.0e6
-poisson_ratio = 0.3
-friction_angle = 30.0
-viscosity_alpha = 0.1
-[column]
-length = 0.05
-height = 0.05
-[domain]
-length = 0.1
-"#;
+mod common;
+use common::COLUMN_2D as GOOD;
 
 /// Runs `talus check` on a case written from `text` and returns (success, stderr).
 fn check_text(text: &str, extra: &[&str]) -> (bool, String, String) {
@@ -73,7 +56,7 @@ fn good_case_passes_check() {
 #[test]
 fn malformed_toml_is_rejected() {
     assert_rejected(
-        &GOOD.replace("dx = 0.01", "dx = = 0.01"),
+        &GOOD.replace("dx = 0.005", "dx = = 0.005"),
         &[],
         &["malformed TOML", "line 5"],
     );
@@ -82,7 +65,7 @@ fn malformed_toml_is_rejected() {
 #[test]
 fn unknown_key_is_rejected() {
     assert_rejected(
-        &GOOD.replace("dx = 0.01", "dx = 0.01\nspacing = 2"),
+        &GOOD.replace("dx = 0.005", "dx = 0.005\nspacing = 2"),
         &[],
         &["resolution", "unknown field `spacing`"],
     );
@@ -101,7 +84,7 @@ fn missing_key_is_rejected() {
         &["material", "missing field `density`"],
     );
     assert_rejected(
-        &GOOD.replace("[time]\nend = 0.01\n", ""),
+        &GOOD.replace("[time]\nend = 0.1\n", ""),
         &[],
         &["missing field `time`"],
     );

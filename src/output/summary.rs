@@ -15,6 +15,16 @@ pub enum Status {
     Interrupted,
 }
 
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Status::Completed => "completed",
+            Status::Diverged => "diverged",
+            Status::Interrupted => "interrupted",
+        })
+    }
+}
+
 #[derive(Clone, Debug, Serialize)]
 pub struct Particles {
     pub soil: usize,
