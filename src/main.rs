@@ -122,7 +122,8 @@ fn execute(command: Command) -> anyhow::Result<()> {
                 status => anyhow::bail!(
                     "run {}: {}",
                     status,
-                    s.diagnosis.unwrap_or_else(|| "stopped by a signal (outputs written)".into())
+                    s.diagnosis
+                        .unwrap_or_else(|| "stopped by a signal (outputs written)".into())
                 ),
             }
         }
@@ -149,7 +150,7 @@ fn execute(command: Command) -> anyhow::Result<()> {
                 p.dt, p.steps, case.time.end
             );
             println!(
-                "  estimated wall time {:.0} s on {} threads (one timed step), memory about {:.1} MiB",
+                "  estimated wall time {:.0} s on {} threads (from three timed steps), memory about {:.1} MiB",
                 p.estimated_wall_s,
                 rayon::current_num_threads(),
                 p.estimated_memory_bytes as f64 / 1048576.0

@@ -237,3 +237,34 @@ impl<const D: usize> Model<'_, D> {
         });
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn artificial_stress_acts_on_tensile_principal_stresses_only() {
+        let rho = 2.0;
+        // Compression: nothing.
+        let c = Tensor3::from_diagonal(&nalgebra::Vector3::new(-3.0, -1.0, -2.0));
+        assert_eq!(artificial_stress::<2>(&c, rho, 0.3), Matrix::<2>::zeros());
+        // Diagonal, one tensile axis: R = -eps sigma / rho^2 on that axis.
+        let t = Tensor3::from_diagonal(&nalgebra::Vector3::new(4.0, -1.0, 7.0));
+        let r = artificial_stress::<2>(&t, rho, 0.3);
+        assert_eq!(r, Matrix::<2>::new(-0.3 * 4.0 / 4.0, 0.0, 0.0, 0.0));
+        // The out-of-plane stress (index 2 in 2D) does not enter the 2D decomposition...
+        // ...but in 3D all three principal stresses do.
+        let r3 = artificial_stress::<3>(&t, rho, 0.3);
+        assert!(
+            (r3 - Matrix::<3>::from_diagonal(&Vector::<3>::new(-0.3, 0.0, -0.3 * 7.0 / 4.0)))
+                .norm()
+                < 1e-15
+        );
+        // Rotated input: R rotates with the stress.
+        let q = nalgebra::Rotation3::from_euler_angles(0.4, 1.0, -0.3);
+        let q = q.matrix();
+        let rotated = q * t * q.transpose();
+        let rr = artificial_stress::<3>(&rotated, rho, 0.3);
+        assert!((rr - q * r3 * q.transpose()).norm() < 1e-12);
+    }
+}

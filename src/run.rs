@@ -236,7 +236,7 @@ pub struct Plan {
     pub estimated_memory_bytes: usize,
 }
 
-/// Builds the particles and times one evaluation of the rates, without running.
+/// Builds the particles and times a few steps, without writing anything.
 pub fn plan(case: &Case) -> Plan {
     match case.dimension {
         2 => plan_dim::<2>(case),
@@ -246,9 +246,13 @@ pub fn plan(case: &Case) -> Plan {
 
 fn plan_dim<const D: usize>(case: &Case) -> Plan {
     let mut sim = Simulation::<D>::new(case.clone());
-    let start = Instant::now();
+    // One step to warm up (thread pool, first allocations), then three timed.
     let _ = sim.step();
-    let per_step = start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    for _ in 0..3 {
+        let _ = sim.step();
+    }
+    let per_step = start.elapsed().as_secs_f64() / 3.0;
     let dt = sim.dt;
     let steps = (case.time.end / dt).ceil() as u64;
     let neighbours = sim.mean_neighbours();
