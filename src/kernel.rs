@@ -61,7 +61,7 @@ impl Kernel {
     }
 
     /// W(r).
-    #[inline]
+    #[inline(always)]
     pub fn w(&self, r: Real) -> Real {
         let q = r * self.inv_h;
         if q >= 2.0 {
@@ -82,7 +82,7 @@ impl Kernel {
     }
 
     /// dW/dr (non-positive); the gradient is `dW/dr * x_ij / r`.
-    #[inline]
+    #[inline(always)]
     pub fn dw(&self, r: Real) -> Real {
         let q = r * self.inv_h;
         if q >= 2.0 {

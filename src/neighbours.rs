@@ -43,8 +43,9 @@ impl<const D: usize> CellList<D> {
     fn coords(&self, x: &Vector<D>) -> [usize; D] {
         let mut c = [0usize; D];
         for a in 0..D {
-            let f = ((x[a] - self.origin[a]) * self.inv_cell).floor();
-            c[a] = (f.max(0.0) as usize).min(self.dims[a] - 1);
+            // Truncation is the floor for the non-negative values kept here.
+            let f = ((x[a] - self.origin[a]) * self.inv_cell).max(0.0);
+            c[a] = (f as usize).min(self.dims[a] - 1);
         }
         c
     }
@@ -86,7 +87,7 @@ impl<const D: usize> CellList<D> {
 
     /// Calls `f(j)` for every particle in the cells around `x` (a superset of
     /// those within one cell size), in a fixed order.
-    #[inline]
+    #[inline(always)]
     pub fn for_each_candidate(&self, x: &Vector<D>, mut f: impl FnMut(usize)) {
         let c = self.coords(x);
         let mut lo = [0usize; D];

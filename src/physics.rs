@@ -143,7 +143,7 @@ pub fn artificial_stress<const D: usize>(sigma: &Tensor3, rho: Real, epsilon: Re
 
 impl<const D: usize> Model<'_, D> {
     /// Adds the contribution of neighbour j at `x_ij = x_i - x_j` to i's sums.
-    #[inline]
+    #[inline(always)]
     fn interact(&self, xij: &Vector<D>, i: &Side<D>, j: &Side<D>, sums: &mut Sums<D>) {
         let r2 = xij.norm_squared();
         let support = self.kernel.support();
