@@ -3,7 +3,9 @@
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::Ordering;
 use talus::case::Case;
+use talus::output::summary::{Status, Summary};
 use talus::run::{self, RunOptions};
 
 #[derive(Parser)]
@@ -32,6 +34,14 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
         /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Continue an interrupted run from the checkpoint in its output folder.
+    Resume {
+        dir: PathBuf,
+        #[arg(long)]
+        threads: Option<usize>,
         #[arg(long)]
         quiet: bool,
     },
@@ -70,6 +80,11 @@ fn threads(n: Option<usize>) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Ctrl-C and SIGTERM end the run cleanly at the end of the current step.
+fn on_signal() {
+    let _ = ctrlc::set_handler(|| run::INTERRUPTED.store(true, Ordering::Relaxed));
+}
+
 fn execute(command: Command) -> anyhow::Result<()> {
     match command {
         Command::Run {
@@ -82,50 +97,32 @@ fn execute(command: Command) -> anyhow::Result<()> {
             threads(n)?;
             let case = Case::load(&case, &set)?;
             let out = run::default_out(&case, out.as_deref());
-            let _ = ctrlc::set_handler(|| {
-                run::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed)
-            });
-            let s = run::run(
-                case,
-                &RunOptions {
-                    out: out.clone(),
+            on_signal();
+            report(
+                &run::run(
+                    case,
+                    &RunOptions {
+                        out: out.clone(),
+                        quiet,
+                    },
+                )?,
+                &out,
+            )
+        }
+        Command::Resume {
+            dir,
+            threads: n,
+            quiet,
+        } => {
+            threads(n)?;
+            on_signal();
+            report(
+                &run::resume(&RunOptions {
+                    out: dir.clone(),
                     quiet,
-                },
-            )?;
-            let h = &s.headline;
-            println!(
-                "{}: {} at t = {:.4} s after {} steps in {:.1} s ({:.3e} particle-steps/s); front {:.4} m, height at wall {:.4} m; outputs in {}",
-                s.case,
-                s.status,
-                s.simulated_time_s,
-                s.steps,
-                s.wall_seconds,
-                s.particle_steps_per_second,
-                h.front_m,
-                h.height_at_wall_m,
-                out.display()
-            );
-            if let Some(r) = &h.reference {
-                println!(
-                    "  vs experiment: front {:+.2} % (reference {:.4} m), surface RMS {:.2} mm, height at wall {:+.2} mm{}",
-                    r.front_error_percent,
-                    r.reference_front_m,
-                    r.surface_rms_m * 1e3,
-                    r.height_at_wall_error_m * 1e3,
-                    r.failure_line_rms_m
-                        .map(|f| format!(", failure line RMS {:.2} mm", f * 1e3))
-                        .unwrap_or_default()
-                );
-            }
-            match s.status {
-                talus::output::summary::Status::Completed => Ok(()),
-                status => anyhow::bail!(
-                    "run {}: {}",
-                    status,
-                    s.diagnosis
-                        .unwrap_or_else(|| "stopped by a signal (outputs written)".into())
-                ),
-            }
+                })?,
+                &dir,
+            )
         }
         Command::Check {
             case,
@@ -138,8 +135,13 @@ fn execute(command: Command) -> anyhow::Result<()> {
             let p = run::plan(&case);
             println!("{path}: ok");
             println!(
-                "  case {} ({}D), kernel {:?}, h = {:.4e} m (h/dx = {})",
-                case.name, case.dimension, case.numerics.kernel, p.h, case.resolution.h_over_dx
+                "  case {} ({}D), kernel {:?}, h = {:.4e} m (h/dx = {}), Drucker-Prager fit {:?}",
+                case.name,
+                case.dimension,
+                case.numerics.kernel,
+                p.h,
+                case.resolution.h_over_dx,
+                case.numerics.dp_fit.expect("resolved")
             );
             println!(
                 "  particles: {} soil, {} boundary; {:.1} neighbours per soil particle",
@@ -157,5 +159,46 @@ fn execute(command: Command) -> anyhow::Result<()> {
             );
             Ok(())
         }
+    }
+}
+
+/// Prints the outcome; a run that did not complete is an error.
+fn report(s: &Summary, out: &std::path::Path) -> anyhow::Result<()> {
+    let h = &s.headline;
+    println!(
+        "{}: {} at t = {:.4} s after {} steps in {:.1} s ({:.3e} particle-steps/s); front {:.4} m, height at wall {:.4} m; outputs in {}",
+        s.case,
+        s.status,
+        s.simulated_time_s,
+        s.steps,
+        s.wall_seconds,
+        s.particle_steps_per_second,
+        h.front_m,
+        h.height_at_wall_m,
+        out.display()
+    );
+    if let Some(r) = &h.reference {
+        println!(
+            "  vs experiment: front {:+.2} % (reference {:.4} m), surface RMS {:.2} mm, height at wall {:+.2} mm{}",
+            r.front_error_percent,
+            r.reference_front_m,
+            r.surface_rms_m * 1e3,
+            r.height_at_wall_error_m * 1e3,
+            r.failure_line_rms_m
+                .map(|f| format!(", failure line RMS {:.2} mm", f * 1e3))
+                .unwrap_or_default()
+        );
+    }
+    match s.status {
+        Status::Completed => Ok(()),
+        status => anyhow::bail!(
+            "run {status}: {}",
+            s.diagnosis.clone().unwrap_or_else(|| {
+                format!(
+                    "stopped by a signal; continue with `talus resume {}`",
+                    out.display()
+                )
+            })
+        ),
     }
 }

@@ -3,9 +3,10 @@
 
 use crate::physics::WallCondition;
 use crate::space::{Real, Tensor3, Vector};
+use serde::{Deserialize, Serialize};
 
 /// Moving (soil) particles.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Soil<const D: usize> {
     pub x: Vec<Vector<D>>,
     pub v: Vec<Vector<D>>,

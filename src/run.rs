@@ -3,6 +3,7 @@
 
 use crate::case::{Case, FrameFormat};
 use crate::measure::{self, Headline, Profile, ReferenceErrors};
+use crate::output::checkpoint::{self, Checkpoint};
 use crate::output::csv::{SeriesRow, write_particles, write_series};
 use crate::output::plot::{ProfilePlot, write_profile_png};
 use crate::output::summary::{Particles, Status, Summary};
@@ -34,36 +35,93 @@ pub fn run(case: Case, opts: &RunOptions) -> anyhow::Result<Summary> {
     }
 }
 
+/// Continues the run in `opts.out` from its checkpoint, to the same result
+/// (bit for bit) as a run that was never interrupted.
+pub fn resume(opts: &RunOptions) -> anyhow::Result<Summary> {
+    let (dim, payload) = checkpoint::read(&opts.out).map_err(anyhow::Error::msg)?;
+    match dim {
+        2 => Runner::<2>::resume(
+            Checkpoint::decode(&payload).map_err(anyhow::Error::msg)?,
+            opts,
+        )
+        .run(),
+        _ => Runner::<3>::resume(
+            Checkpoint::decode(&payload).map_err(anyhow::Error::msg)?,
+            opts,
+        )
+        .run(),
+    }
+}
+
 struct Runner<'a, const D: usize> {
     sim: Simulation<D>,
     opts: &'a RunOptions,
     frames: Vec<(Real, String)>,
     series: Vec<SeriesRow>,
+    next_output: Real,
+    /// Wall seconds of earlier segments (before a resume).
+    wall_before: Real,
 }
 
 impl<'a, const D: usize> Runner<'a, D> {
     fn new(case: Case, opts: &'a RunOptions) -> anyhow::Result<Self> {
         std::fs::create_dir_all(opts.out.join("frames"))
             .with_context(|| format!("cannot create {}", opts.out.display()))?;
-        Ok(Self {
+        let mut runner = Self {
+            next_output: case.time.output_interval,
             sim: Simulation::new(case),
             opts,
             frames: Vec::new(),
             series: Vec::new(),
-        })
+            wall_before: 0.0,
+        };
+        runner.output("frame_0000")?;
+        Ok(runner)
+    }
+
+    fn resume(c: Checkpoint<D>, opts: &'a RunOptions) -> Self {
+        let mut sim = Simulation::restore(c.case, c.soil, c.time, c.steps, c.next_stage);
+        sim.dt = c.dt;
+        Self {
+            sim,
+            opts,
+            frames: c.frames,
+            series: c.series,
+            next_output: c.next_output,
+            wall_before: c.wall_seconds,
+        }
     }
 
     fn path(&self, name: &str) -> PathBuf {
         self.opts.out.join(name)
     }
 
+    fn checkpoint(&self, wall: Real) -> anyhow::Result<()> {
+        let sim = &self.sim;
+        Checkpoint {
+            case: sim.case.clone(),
+            soil: sim.soil.clone(),
+            time: sim.time,
+            steps: sim.steps,
+            dt: sim.dt,
+            next_stage: sim.next_stage,
+            next_output: self.next_output,
+            frames: self.frames.clone(),
+            series: self.series.clone(),
+            wall_seconds: wall,
+        }
+        .write(&self.opts.out)
+        .context("writing the checkpoint")
+    }
+
     fn run(mut self) -> anyhow::Result<Summary> {
         let start = Instant::now();
+        let wall = |start: &Instant, before: Real| before + start.elapsed().as_secs_f64();
         let end = self.sim.case.time.end;
         let interval = self.sim.case.time.output_interval;
+        let every = self.sim.case.checkpoint.interval;
+        let mut last_checkpoint = Instant::now();
         let bar = progress_bar(end, self.opts.quiet);
-        self.output("frame_0000")?;
-        let mut next_output = interval;
         let mut status = Status::Completed;
         let mut diagnosis = None;
         while self.sim.time < end * (1.0 - 1e-12) {
@@ -77,18 +135,23 @@ impl<'a, const D: usize> Runner<'a, D> {
                 self.output("last_good")?;
                 break;
             }
-            if self.sim.time >= next_output * (1.0 - 1e-9) || self.sim.time >= end * (1.0 - 1e-12) {
+            let t = self.sim.time;
+            if t >= self.next_output * (1.0 - 1e-9) || t >= end * (1.0 - 1e-12) {
                 let name = format!("frame_{:04}", self.frames.len());
                 self.output(&name)?;
-                next_output += interval;
+                self.next_output += interval;
             }
-            bar.set_position((self.sim.time * 1e3) as u64);
+            if last_checkpoint.elapsed().as_secs_f64() >= every {
+                self.checkpoint(wall(&start, self.wall_before))?;
+                last_checkpoint = Instant::now();
+            }
+            bar.set_position((t * 1e3) as u64);
             bar.set_message(format!("step {}, dt {:.2e} s", self.sim.steps, self.sim.dt));
         }
         bar.finish_and_clear();
-        let wall = start.elapsed().as_secs_f64();
-        let summary = self.finish(status, diagnosis, wall)?;
-        Ok(summary)
+        let wall = wall(&start, self.wall_before);
+        self.checkpoint(wall)?;
+        self.finish(status, diagnosis, wall)
     }
 
     /// A frame and a row of the series at the current time.

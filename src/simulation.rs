@@ -68,6 +68,23 @@ impl<const D: usize> Simulation<D> {
         }
     }
 
+    /// A simulation continued from a saved state: the case (with its stages
+    /// applied up to `next_stage`), the soil, the clock.
+    pub fn restore(case: Case, soil: Soil<D>, time: Real, steps: u64, next_stage: usize) -> Self {
+        let mut sim = Self::new(case);
+        assert_eq!(
+            soil.len(),
+            sim.soil.len(),
+            "checkpoint soil does not match its case"
+        );
+        sim.scratch = soil.clone();
+        sim.soil = soil;
+        sim.time = time;
+        sim.steps = steps;
+        sim.next_stage = next_stage;
+        sim
+    }
+
     /// Replaces the boundary particles (and their cell list).
     pub fn set_walls(&mut self, walls: Walls<D>) {
         self.wall_cells.build(&walls.x);

@@ -249,3 +249,79 @@ fn coarse_bui2008_run_writes_outputs_and_lands_near_the_experiment() {
         assert!(!e.unwrap().file_name().to_string_lossy().contains(".tmp"));
     }
 }
+
+/// A run killed outright (SIGKILL, no chance to clean up) and resumed from its
+/// last periodic checkpoint ends bit-identical to a run never interrupted.
+#[test]
+fn killed_run_resumes_to_the_identical_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let args = |out: &Path| -> Vec<String> {
+        [
+            "run",
+            "cases/bui2008.toml",
+            "--set",
+            "resolution.dx=0.005",
+            "--set",
+            "time.end=0.3",
+            "--set",
+            "checkpoint.interval=0.3",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    };
+    let whole = talus(&args(&a).iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(whole.status.success());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args(args(&b))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .spawn()
+        .unwrap();
+    let checkpoint = b.join("checkpoint.bin");
+    let start = std::time::Instant::now();
+    while !checkpoint.exists() && start.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    let finished_early = child.try_wait().unwrap().is_some();
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(checkpoint.exists(), "no checkpoint was written");
+    let resumed = talus(&["resume", b.to_str().unwrap(), "--quiet"]);
+    assert!(
+        resumed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&resumed.stderr)
+    );
+    for file in [
+        "final.csv",
+        "series.csv",
+        "frames.pvd",
+        "frames/frame_0006.vtu",
+    ] {
+        assert_eq!(
+            std::fs::read(a.join(file)).unwrap(),
+            std::fs::read(b.join(file)).unwrap(),
+            "{file} differs"
+        );
+    }
+    if finished_early {
+        println!("note: the run finished before it could be killed");
+    }
+}
+
+#[test]
+fn resume_without_checkpoint_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = talus(&["resume", dir.path().to_str().unwrap()]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("checkpoint.bin") && err.lines().count() == 1,
+        "{err}"
+    );
+}

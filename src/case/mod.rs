@@ -43,6 +43,8 @@ pub struct Case {
     pub stages: Vec<Stage>,
     #[serde(default)]
     pub output: OutputSettings,
+    #[serde(default)]
+    pub checkpoint: CheckpointSettings,
     /// Measured data to compare the final state with.
     #[serde(default)]
     pub reference: Option<Reference>,
@@ -221,6 +223,27 @@ pub enum FrameFormat {
 pub struct OutputSettings {
     #[serde(default)]
     pub frames: FrameFormat,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CheckpointSettings {
+    /// Wall-clock seconds between checkpoints (one is also written at the end
+    /// and when a run is interrupted or diverges).
+    #[serde(default = "default_checkpoint_interval")]
+    pub interval: Real,
+}
+
+fn default_checkpoint_interval() -> Real {
+    300.0
+}
+
+impl Default for CheckpointSettings {
+    fn default() -> Self {
+        Self {
+            interval: default_checkpoint_interval(),
+        }
+    }
 }
 
 /// Measured final state (x, z in metres, no header), paths relative to the case file.

@@ -2,6 +2,7 @@
 
 use super::{Row, atomic_write};
 use crate::space::Real;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// The header of `final.csv` (DESIGN.md).
@@ -26,7 +27,7 @@ pub fn write_particles(path: &Path, rows: impl Iterator<Item = Row>) -> std::io:
 }
 
 /// One row of `series.csv`.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct SeriesRow {
     pub t: Real,
     pub step: u64,

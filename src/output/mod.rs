@@ -3,6 +3,7 @@
 //! `summary.json`, and the profile plot. Every file is written atomically:
 //! to a temporary name in the same folder, then renamed.
 
+pub mod checkpoint;
 pub mod csv;
 pub mod plot;
 pub mod summary;

@@ -1,0 +1,56 @@
+//! Checkpoints: everything a run needs to continue bit-identically (the
+//! resolved case with its stages applied so far, the soil state, the clock,
+//! and the output bookkeeping), as `checkpoint.bin` in the run folder:
+//! the magic `TALUSCK1`, one byte for the dimension, then the state encoded
+//! by postcard (serde). Written atomically.
+
+use super::atomic_write;
+use super::csv::SeriesRow;
+use crate::case::Case;
+use crate::particles::Soil;
+use crate::space::Real;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+const MAGIC: &[u8; 8] = b"TALUSCK1";
+pub const FILE: &str = "checkpoint.bin";
+
+#[derive(Serialize, Deserialize)]
+pub struct Checkpoint<const D: usize> {
+    pub case: Case,
+    pub soil: Soil<D>,
+    pub time: Real,
+    pub steps: u64,
+    pub dt: Real,
+    pub next_stage: usize,
+    pub next_output: Real,
+    pub frames: Vec<(Real, String)>,
+    pub series: Vec<SeriesRow>,
+    /// Wall seconds of all earlier segments of the run.
+    pub wall_seconds: Real,
+}
+
+impl<const D: usize> Checkpoint<D> {
+    pub fn write(&self, dir: &Path) -> std::io::Result<()> {
+        let bytes = postcard::to_stdvec(self).map_err(std::io::Error::other)?;
+        atomic_write(&dir.join(FILE), |w| {
+            w.write_all(MAGIC)?;
+            w.write_all(&[D as u8])?;
+            w.write_all(&bytes)
+        })
+    }
+
+    pub fn decode(payload: &[u8]) -> Result<Self, String> {
+        postcard::from_bytes(payload).map_err(|e| format!("corrupt checkpoint: {e}"))
+    }
+}
+
+/// Reads a checkpoint file: its dimension and its encoded payload.
+pub fn read(dir: &Path) -> Result<(usize, Vec<u8>), String> {
+    let path = dir.join(FILE);
+    let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    if bytes.len() < 9 || &bytes[..8] != MAGIC || !matches!(bytes[8], 2 | 3) {
+        return Err(format!("{}: not a talus checkpoint", path.display()));
+    }
+    Ok((bytes[8] as usize, bytes[9..].to_vec()))
+}
