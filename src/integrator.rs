@@ -120,14 +120,22 @@ impl<const D: usize> Simulation<D> {
         match bad {
             None => Ok(()),
             Some(i) => {
-                let what = if s.x[i].iter().all(|c| c.is_finite()) && s.rho[i] > 0.0 {
-                    "left the domain"
+                let left = s.x[i].iter().all(|c| c.is_finite()) && s.rho[i] > 0.0;
+                let (what, advice) = if left {
+                    (
+                        "left the domain",
+                        "it went through or over a wall: check domain.length, domain.height \
+                         and material.youngs_modulus, or lower time.cfl",
+                    )
                 } else {
-                    "has a non-finite or non-positive state"
+                    (
+                        "has a non-finite or non-positive state",
+                        "lower time.cfl or raise numerics.artificial_stress.epsilon",
+                    )
                 };
                 Err(Diverged(format!(
-                    "soil particle {i} {what} during step {} at t = {:.6} s (x = {:?}, v = {:?}, rho = {}); \
-                     try a smaller time.cfl or a larger numerics.artificial_stress.epsilon",
+                    "soil particle {i} {what} during step {} at t = {:.6} s \
+                     (x = {:?}, v = {:?}, rho = {}); {advice}",
                     self.steps + 1,
                     self.time,
                     s.x[i].as_slice(),

@@ -325,3 +325,42 @@ fn resume_without_checkpoint_is_a_clear_error() {
         "{err}"
     );
 }
+
+/// A run that goes wrong (a material too soft to hold itself up flows through
+/// the end wall) stops as `diverged` with a diagnosis and its last good frame.
+#[test]
+fn diverging_run_stops_with_a_diagnosis_and_the_last_good_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("div");
+    let out = talus(&[
+        "run",
+        "cases/bui2008.toml",
+        "--set",
+        "resolution.dx=0.01",
+        "--set",
+        "material.youngs_modulus=1",
+        "--set",
+        "time.end=0.5",
+        "--quiet",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("diverged") && err.contains("left the domain"),
+        "{err}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(&out_dir.join("summary.json"))).unwrap();
+    assert_eq!(summary["status"], "diverged");
+    assert!(
+        summary["diagnosis"]
+            .as_str()
+            .unwrap()
+            .contains("soil particle")
+    );
+    assert!(out_dir.join("frames/last_good.vtu").exists());
+    assert!(read(&out_dir.join("final.csv")).lines().count() > 50);
+}
