@@ -8,6 +8,7 @@
 //! the pair sums of `physics` and the stress update of `material`, and
 //! `run` writes the `output` files.
 
+pub mod bench;
 pub mod case;
 pub mod integrator;
 pub mod kernel;

@@ -1,6 +1,7 @@
 //! The `talus` command line: parse, call the library, report.
 
 use clap::{Parser, Subcommand};
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::Ordering;
@@ -44,6 +45,18 @@ enum Command {
         threads: Option<usize>,
         #[arg(long)]
         quiet: bool,
+    },
+    /// Measure throughput on fixed cases (particle-steps and pair interactions per second).
+    Bench {
+        /// A small set that runs in well under a minute.
+        #[arg(long)]
+        quick: bool,
+        /// Also write the rows as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Thread counts to run each case with (default: 1 and all cores).
+        #[arg(long, value_delimiter = ',')]
+        threads: Vec<usize>,
     },
     /// Validate a case and print what it would run, without running it.
     Check {
@@ -123,6 +136,44 @@ fn execute(command: Command) -> anyhow::Result<()> {
                 })?,
                 &dir,
             )
+        }
+        Command::Bench {
+            quick,
+            json,
+            threads,
+        } => {
+            let all = std::thread::available_parallelism().map_or(1, |n| n.get());
+            let mut threads = if threads.is_empty() {
+                vec![1, all]
+            } else {
+                threads
+            };
+            threads.dedup();
+            anyhow::ensure!(
+                threads.iter().all(|&t| t > 0),
+                "--threads: expected numbers >= 1"
+            );
+            let jobs = talus::bench::jobs(quick, &threads);
+            let mut rows = Vec::new();
+            for job in &jobs {
+                if std::io::stderr().is_terminal() {
+                    eprintln!(
+                        "[{}/{}] {} on {} threads",
+                        rows.len() + 1,
+                        jobs.len(),
+                        job.label,
+                        job.threads
+                    );
+                }
+                rows.push(talus::bench::run(job));
+            }
+            print!("{}", talus::bench::format_table(&rows));
+            if let Some(path) = json {
+                let text = serde_json::to_string_pretty(&rows)?;
+                talus::output::atomic_write(&path, |w| w.write_all(text.as_bytes()))
+                    .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+            }
+            Ok(())
         }
         Command::Check {
             case,

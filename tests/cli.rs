@@ -364,3 +364,31 @@ fn diverging_run_stops_with_a_diagnosis_and_the_last_good_frame() {
     assert!(out_dir.join("frames/last_good.vtu").exists());
     assert!(read(&out_dir.join("final.csv")).lines().count() > 50);
 }
+
+#[test]
+fn quick_bench_writes_its_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("bench.json");
+    let out = talus(&[
+        "bench",
+        "--quick",
+        "--threads",
+        "1,2",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("pairs/s"));
+    let rows: serde_json::Value = serde_json::from_str(&read(&json)).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 4);
+    for r in rows {
+        assert!(r["particle_steps_per_s"].as_f64().unwrap() > 0.0);
+        assert!(r["mean_neighbours"].as_f64().unwrap() > 10.0);
+        assert!(r["peak_rss_bytes"].as_u64().unwrap() > 0);
+    }
+}
