@@ -11,8 +11,9 @@
 //! in each soil-wall pair the wall side takes the soil particle's own density,
 //! stress and artificial stress (`rho_j = rho_i`, `sigma_j = sigma_i`,
 //! `R_j = R_i`), its mass is `rho_i dx^D`, and its velocity is the mirror image
-//! of the soil's: `v_j = -v_i` (no slip) or `v_j = v_i - 2 (v_i . n) n` (free
-//! slip, only the normal part mirrored).
+//! of the soil's: `v_j = -v_i` (no slip). For free slip the whole state is
+//! mirrored across the wall (`Side::image`): only the normal velocity and the
+//! wall shear stress change sign.
 
 use crate::kernel::Kernel;
 use crate::material::DruckerPrager;
@@ -29,17 +30,6 @@ pub enum WallCondition {
     #[default]
     NoSlip,
     FreeSlip,
-}
-
-impl WallCondition {
-    /// The mirrored velocity a wall particle with normal `n` shows to velocity `v`.
-    #[inline]
-    pub fn image_velocity<const D: usize>(self, v: &Vector<D>, n: &Vector<D>) -> Vector<D> {
-        match self {
-            WallCondition::NoSlip => -v,
-            WallCondition::FreeSlip => v - n * (2.0 * v.dot(n)),
-        }
-    }
 }
 
 /// Artificial stress against the tensile instability (Gray, Monaghan & Swift 2001).
@@ -104,6 +94,37 @@ pub struct Side<const D: usize> {
     alpha: Real,
     /// Whether `art` is not zero (most compressed particles have none).
     stretched: bool,
+}
+
+impl<const D: usize> Side<D> {
+    /// What a wall particle of volume `volume` and normal `n` shows to this
+    /// soil particle: its density, and its velocity and stress extended across
+    /// the wall. No slip: `v_j = -v_i` and `sigma_j = sigma_i`. Free slip: the
+    /// mirror image under the reflection `M = I - 2 n n^T`, `v_j = M v_i`,
+    /// `sigma_j = M sigma_i M` (and `R_j = M R_i M`): the normal velocity
+    /// reverses and so does the shear stress on the wall, which therefore
+    /// exerts no tangential traction.
+    #[inline]
+    fn image(&self, condition: WallCondition, n: &Vector<D>, volume: Real) -> Side<D> {
+        let mass = self.rho * volume;
+        match condition {
+            WallCondition::NoSlip => Side {
+                v: -self.v,
+                mass,
+                ..*self
+            },
+            WallCondition::FreeSlip => {
+                let m = Matrix::<D>::identity() - n * n.transpose() * 2.0;
+                Side {
+                    v: m * self.v,
+                    mass,
+                    sigma: m * self.sigma * m,
+                    art: m * self.art * m,
+                    ..*self
+                }
+            }
+        }
+    }
 }
 
 /// Running sums of particle i over its neighbours.
@@ -219,11 +240,7 @@ impl<const D: usize> Model<'_, D> {
                 }
             });
             wall_cells.for_each_candidate(&xi, |j| {
-                let image = Side {
-                    v: walls.condition[j].image_velocity(&me.v, &walls.normal[j]),
-                    mass: me.rho * walls.volume,
-                    ..me
-                };
+                let image = me.image(walls.condition[j], &walls.normal[j], walls.volume);
                 self.interact(&(xi - walls.x[j]), &me, &image, &mut sums);
             });
             let material = &self.materials[soil.material[i] as usize];

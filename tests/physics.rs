@@ -288,3 +288,30 @@ fn stages_change_the_material_at_their_time() {
     assert_eq!(sim.materials[0].k_c, k_c);
     assert_eq!(sim.case.material.friction_angle, 10.0);
 }
+
+/// A block sliding on a free-slip floor feels no tangential traction (the wall
+/// images mirror the shear stress), while a no-slip floor brakes it.
+#[test]
+fn free_slip_floor_exerts_no_friction_no_slip_does() {
+    let slide = |condition: &str| -> Real {
+        let case = common::case(
+            common::COLUMN_2D,
+            &[
+                "domain.length=0.5",
+                "column.height=0.02",
+                &format!("boundary.condition=\"{condition}\""),
+            ],
+        );
+        let mut sim = Simulation::<2>::new(case);
+        for v in sim.soil.v.iter_mut() {
+            v[0] = 0.5;
+        }
+        let p0 = sim.momentum()[0];
+        run_to(&mut sim, 0.05);
+        sim.momentum()[0] / p0
+    };
+    let (free, stuck) = (slide("free_slip"), slide("no_slip"));
+    println!("momentum kept after 0.05 s: free slip {free:.4}, no slip {stuck:.4}");
+    assert!(free > 0.999, "free slip lost momentum: {free}");
+    assert!(stuck < 0.8, "no slip did not brake: {stuck}");
+}
