@@ -315,3 +315,40 @@ fn free_slip_floor_exerts_no_friction_no_slip_does() {
     assert!(free > 0.999, "free slip lost momentum: {free}");
     assert!(stuck < 0.8, "no slip did not brake: {stuck}");
 }
+
+/// The time integrator is second order: on a smooth elastic problem (a block
+/// released without initial stress, ringing under gravity) the error of the
+/// positions falls four-fold when the Courant number halves.
+#[test]
+fn time_integration_converges_at_second_order() {
+    let positions = |cfl: Real| {
+        let case = common::case(
+            common::COLUMN_2D,
+            &[
+                "material.cohesion=1e9",
+                "initial_stress.state=\"zero\"",
+                "resolution.dx=0.005",
+                "time.force_factor=1.0",
+                &format!("time.cfl={cfl}"),
+            ],
+        );
+        let mut sim = Simulation::<2>::new(case);
+        run_to(&mut sim, 0.004);
+        sim.soil.x
+    };
+    let reference = positions(0.025);
+    let error = |cfl: Real| -> Real {
+        positions(cfl)
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b).norm_squared())
+            .sum::<Real>()
+            .sqrt()
+    };
+    let (e1, e2, e3) = (error(0.4), error(0.2), error(0.1));
+    println!("position errors at C = 0.4, 0.2, 0.1: {e1:.3e}, {e2:.3e}, {e3:.3e}");
+    assert!(
+        e1 / e2 > 3.5 && e2 / e3 > 3.5,
+        "not second order: {e1} {e2} {e3}"
+    );
+}
