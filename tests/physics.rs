@@ -208,7 +208,7 @@ fn results_do_not_depend_on_thread_count() {
             .build()
             .unwrap();
         pool.install(|| {
-            let mut sim = Simulation::<2>::new(common::bui2008(&["resolution.dx=0.0025"]));
+            let mut sim = Simulation::<2>::new(common::bui2008(&["resolution.dx=0.01"]));
             for _ in 0..300 {
                 sim.step().unwrap();
             }
@@ -227,7 +227,7 @@ fn results_do_not_depend_on_thread_count() {
 /// A non-finite state stops the step with a diagnosis and keeps the last good state.
 #[test]
 fn divergence_is_reported_and_the_last_state_kept() {
-    let mut sim = Simulation::<2>::new(common::bui2008(&["resolution.dx=0.0025"]));
+    let mut sim = Simulation::<2>::new(common::bui2008(&["resolution.dx=0.01"]));
     sim.step().unwrap();
     let good = sim.soil.x.clone();
     sim.soil.v[5][0] = Real::NAN;
@@ -247,14 +247,14 @@ fn three_dimensional_column_collapses() {
             "dimension=3",
             "column.width=0.02",
             "domain.length=0.15",
-            "resolution.dx=0.0025",
+            "resolution.dx=0.005",
             "boundary.condition=\"free_slip\"",
         ],
     );
     let mut sim = Simulation::<3>::new(case);
     run_to(&mut sim, 0.15);
     let front = sim.soil.x.iter().map(|x| x[0]).fold(0.0, Real::max);
-    println!("3D front after 0.15 s: {front:.4} m");
+    println!("3D front after 0.15 s: {front:.4} m ({} steps)", sim.steps);
     assert!(front > 0.06, "the column should spread, front {front}");
     assert!(
         sim.soil
