@@ -110,6 +110,7 @@ fn out_of_range_values_are_rejected() {
             "> 0",
         ),
         ("dimension=4", "dimension", "2 or 3"),
+        ("resolution.dx=1e-7", "resolution.dx", "u32 indices"),
     ] {
         assert_rejected(GOOD, &["--set", set], &[key, expected]);
     }

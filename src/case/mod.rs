@@ -449,6 +449,22 @@ impl Case {
                 self.resolution.dx
             ));
         }
+        // Particles are indexed by u32 in the neighbour search: bound the
+        // lattice of the tank with its boundary layers (an over-estimate).
+        let dx = self.resolution.dx;
+        let pad = 2.0 * (2.0 * self.resolution.h_over_dx).ceil() * dx;
+        let w = self.domain.width.or(self.column.width).unwrap_or(dx);
+        let h = self.domain.height.unwrap_or(self.column.height).max(self.column.height);
+        let mut cells = (self.domain.length + pad) / dx * (h + pad) / dx;
+        if self.dimension == 3 {
+            cells *= (w + pad) / dx;
+        }
+        if cells > u32::MAX as Real {
+            return Err(format!(
+                "key `resolution.dx` = {dx}: gives about {cells:.2e} particles, expected at most {} (u32 indices)",
+                u32::MAX
+            ));
+        }
         Ok(())
     }
 }
