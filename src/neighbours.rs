@@ -3,7 +3,8 @@
 //! The grid covers a fixed box (the case's domain plus a margin) with cells of
 //! the kernel support, so all neighbours of a particle lie in its own and the
 //! `3^D - 1` surrounding cells. Particles are bucketed by a counting sort
-//! (two passes, no allocation after the first build). A particle outside the
+//! (two passes, no allocation once the buffers have grown) over the block of
+//! cells they occupy. A particle outside the
 //! box is clamped into an edge cell: the pairs it then meets are farther than
 //! the support and the kernel is zero there, so the sums stay exact; leaving
 //! the domain is detected and reported by the simulation.
@@ -13,8 +14,14 @@ use crate::space::{Real, Vector};
 pub struct CellList<const D: usize> {
     origin: Vector<D>,
     inv_cell: Real,
+    /// Cells of the whole box along each axis.
     dims: [usize; D],
-    /// `cell_start[c]..cell_start[c + 1]` indexes `sorted` for cell c.
+    /// The occupied block of the last build: first cell and extent per axis.
+    /// Only it is bucketed, so a build costs what the particles occupy, not
+    /// what the box spans (a small flow over a large terrain).
+    first: [usize; D],
+    extent: [usize; D],
+    /// `cell_start[c]..cell_start[c + 1]` indexes `sorted` for local cell c.
     cell_start: Vec<u32>,
     /// Particle indices ordered by cell (stable: by index within a cell).
     sorted: Vec<u32>,
@@ -28,17 +35,19 @@ impl<const D: usize> CellList<D> {
         for (a, d) in dims.iter_mut().enumerate() {
             *d = (((hi[a] - lo[a]) / cell_size).ceil() as usize).max(1);
         }
-        let n_cells: usize = dims.iter().product();
         Self {
             origin: lo,
             inv_cell: 1.0 / cell_size,
             dims,
-            cell_start: vec![0; n_cells + 1],
+            first: [0; D],
+            extent: [0; D],
+            cell_start: vec![0],
             sorted: Vec::new(),
             cell_of: Vec::new(),
         }
     }
 
+    /// Cell coordinates in the whole box (clamped to it).
     #[inline]
     fn coords(&self, x: &Vector<D>) -> [usize; D] {
         let mut c = [0usize; D];
@@ -50,21 +59,40 @@ impl<const D: usize> CellList<D> {
         c
     }
 
+    /// Index of a cell of the occupied block, from coordinates in the whole box.
     #[inline]
     fn linear(&self, c: &[usize; D]) -> usize {
         let mut idx = 0;
         for a in (0..D).rev() {
-            idx = idx * self.dims[a] + c[a];
+            idx = idx * self.extent[a] + (c[a] - self.first[a]);
         }
         idx
     }
 
-    /// Buckets `positions` by cell (counting sort).
+    /// Buckets `positions` by cell (counting sort over the occupied block).
     pub fn build(&mut self, positions: &[Vector<D>]) {
         let n = positions.len();
+        let mut lo = [usize::MAX; D];
+        let mut hi = [0usize; D];
+        for x in positions {
+            let c = self.coords(x);
+            for a in 0..D {
+                lo[a] = lo[a].min(c[a]);
+                hi[a] = hi[a].max(c[a]);
+            }
+        }
+        if n == 0 {
+            lo = [0; D];
+        }
+        self.first = lo;
+        for a in 0..D {
+            self.extent[a] = hi[a].max(lo[a]) - lo[a] + 1;
+        }
+        let n_cells: usize = self.extent.iter().product();
         self.cell_of.resize(n, 0);
         self.sorted.resize(n, 0);
-        self.cell_start.iter_mut().for_each(|s| *s = 0);
+        self.cell_start.clear();
+        self.cell_start.resize(n_cells + 1, 0);
         for (i, x) in positions.iter().enumerate() {
             let c = self.linear(&self.coords(x)) as u32;
             self.cell_of[i] = c;
@@ -86,17 +114,21 @@ impl<const D: usize> CellList<D> {
     }
 
     /// Calls `f(j)` for every particle in the cells around `x` (a superset of
-    /// those within one cell size), in a fixed order.
+    /// those within one cell size), in a fixed order: the 3^D block in
+    /// odometer order, axis 0 innermost, by index within a cell.
     #[inline(always)]
     pub fn for_each_candidate(&self, x: &Vector<D>, mut f: impl FnMut(usize)) {
         let c = self.coords(x);
         let mut lo = [0usize; D];
         let mut hi = [0usize; D];
         for a in 0..D {
-            lo[a] = c[a].saturating_sub(1);
-            hi[a] = (c[a] + 1).min(self.dims[a] - 1);
+            let end = self.first[a] + self.extent[a] - 1;
+            lo[a] = c[a].saturating_sub(1).max(self.first[a]);
+            hi[a] = (c[a] + 1).min(end);
+            if lo[a] > hi[a] {
+                return; // the block misses every occupied cell
+            }
         }
-        // Odometer over the neighbour block; the innermost axis 0 is contiguous.
         let mut k = lo;
         loop {
             let first = self.linear(&k);
@@ -156,6 +188,21 @@ mod tests {
                 .collect();
             assert_eq!(found, brute, "particle {i}");
         }
+    }
+
+    #[test]
+    fn queries_away_from_the_occupied_block_find_nothing() {
+        let pts = vec![Vector::<2>::new(0.05, 0.05), Vector::<2>::new(0.12, 0.05)];
+        let mut cl = CellList::new(Vector::<2>::zeros(), Vector::<2>::new(10.0, 10.0), 0.1);
+        cl.build(&pts);
+        let mut seen = Vec::new();
+        cl.for_each_candidate(&Vector::<2>::new(5.0, 5.0), |j| seen.push(j));
+        assert!(seen.is_empty());
+        cl.for_each_candidate(&Vector::<2>::new(0.25, 0.05), |j| seen.push(j));
+        assert_eq!(seen, vec![1]);
+        cl.build(&[]);
+        cl.for_each_candidate(&Vector::<2>::new(0.05, 0.05), |j| seen.push(j));
+        assert_eq!(seen, vec![1]);
     }
 
     #[test]

@@ -454,7 +454,11 @@ impl Case {
         let dx = self.resolution.dx;
         let pad = 2.0 * (2.0 * self.resolution.h_over_dx).ceil() * dx;
         let w = self.domain.width.or(self.column.width).unwrap_or(dx);
-        let h = self.domain.height.unwrap_or(self.column.height).max(self.column.height);
+        let h = self
+            .domain
+            .height
+            .unwrap_or(self.column.height)
+            .max(self.column.height);
         let mut cells = (self.domain.length + pad) / dx * (h + pad) / dx;
         if self.dimension == 3 {
             cells *= (w + pad) / dx;
