@@ -43,12 +43,12 @@ pub fn resume(opts: &RunOptions) -> anyhow::Result<Summary> {
         2 => Runner::<2>::resume(
             Checkpoint::decode(&payload).map_err(anyhow::Error::msg)?,
             opts,
-        )
+        )?
         .run(),
         _ => Runner::<3>::resume(
             Checkpoint::decode(&payload).map_err(anyhow::Error::msg)?,
             opts,
-        )
+        )?
         .run(),
     }
 }
@@ -79,17 +79,18 @@ impl<'a, const D: usize> Runner<'a, D> {
         Ok(runner)
     }
 
-    fn resume(c: Checkpoint<D>, opts: &'a RunOptions) -> Self {
-        let mut sim = Simulation::restore(c.case, c.soil, c.time, c.steps, c.next_stage);
+    fn resume(c: Checkpoint<D>, opts: &'a RunOptions) -> anyhow::Result<Self> {
+        let mut sim = Simulation::restore(c.case, c.soil, c.time, c.steps, c.next_stage)
+            .map_err(anyhow::Error::msg)?;
         sim.dt = c.dt;
-        Self {
+        Ok(Self {
             sim,
             opts,
             frames: c.frames,
             series: c.series,
             next_output: c.next_output,
             wall_before: c.wall_seconds,
-        }
+        })
     }
 
     fn path(&self, name: &str) -> PathBuf {

@@ -70,19 +70,28 @@ impl<const D: usize> Simulation<D> {
 
     /// A simulation continued from a saved state: the case (with its stages
     /// applied up to `next_stage`), the soil, the clock.
-    pub fn restore(case: Case, soil: Soil<D>, time: Real, steps: u64, next_stage: usize) -> Self {
+    /// Fails when the soil does not fit the case (a checkpoint of another version).
+    pub fn restore(
+        case: Case,
+        soil: Soil<D>,
+        time: Real,
+        steps: u64,
+        next_stage: usize,
+    ) -> Result<Self, String> {
         let mut sim = Self::new(case);
-        assert_eq!(
-            soil.len(),
-            sim.soil.len(),
-            "checkpoint soil does not match its case"
-        );
+        if soil.len() != sim.soil.len() {
+            return Err(format!(
+                "the checkpoint holds {} soil particles where its case builds {}",
+                soil.len(),
+                sim.soil.len()
+            ));
+        }
         sim.scratch = soil.clone();
         sim.soil = soil;
         sim.time = time;
         sim.steps = steps;
         sim.next_stage = next_stage;
-        sim
+        Ok(sim)
     }
 
     /// Replaces the boundary particles (and their cell list).
