@@ -30,20 +30,26 @@ impl<const D: usize> Simulation<D> {
     fn evaluate(&mut self, scratch: bool) {
         let state = if scratch { &self.scratch } else { &self.soil };
         self.soil_cells.build(&state.x);
-        let mut rates = std::mem::take(&mut self.rates);
-        let mut sides = std::mem::take(&mut self.sides);
-        let model = self.model();
-        let state = if scratch { &self.scratch } else { &self.soil };
-        model.rates(
+        Self::model(&self.case, self.kernel, &self.materials).rates(
             state,
             &self.walls,
             &self.soil_cells,
             &self.wall_cells,
-            &mut sides,
-            &mut rates,
+            &mut self.sides,
+            &mut self.rates,
         );
-        self.rates = rates;
-        self.sides = sides;
+    }
+
+    /// Writes the sub-step from the current state into the scratch state.
+    fn advance(&mut self, dt: Real, substep: Substep) {
+        advance(
+            &self.soil,
+            &mut self.scratch,
+            &self.rates,
+            &self.materials,
+            dt,
+            substep,
+        );
     }
 
     /// The stable time step for the current rates (PHYSICS.md section 8).
@@ -83,23 +89,9 @@ impl<const D: usize> Simulation<D> {
         if !dt.is_finite() {
             return Err(Diverged(format!("time step is {dt} at t = {}", self.time)));
         }
-        advance(
-            &self.soil,
-            &mut self.scratch,
-            &self.rates,
-            &self.materials,
-            dt,
-            Substep::Half,
-        );
+        self.advance(dt, Substep::Half);
         self.evaluate(true);
-        advance(
-            &self.soil,
-            &mut self.scratch,
-            &self.rates,
-            &self.materials,
-            dt,
-            Substep::Full,
-        );
+        self.advance(dt, Substep::Full);
         self.check(&self.scratch)?;
         std::mem::swap(&mut self.soil, &mut self.scratch);
         self.time += dt;

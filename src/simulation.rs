@@ -100,21 +100,25 @@ impl<const D: usize> Simulation<D> {
         self.walls = walls;
     }
 
-    /// The physics of the current state (borrows the materials).
-    pub(crate) fn model(&self) -> Model<'_, D> {
-        let a = self.case.numerics.artificial_stress;
+    /// The physics of a case's current materials (an associated function, so
+    /// that it borrows only what it reads).
+    pub(crate) fn model<'a>(
+        case: &Case,
+        kernel: Kernel,
+        materials: &'a [DruckerPrager],
+    ) -> Model<'a, D> {
         Model {
-            kernel: self.kernel,
-            materials: &self.materials,
+            kernel,
+            materials,
             gravity: Vector::<D>::from_fn(|k, _| {
                 if k == D - 1 {
-                    -self.case.numerics.gravity
+                    -case.numerics.gravity
                 } else {
                     0.0
                 }
             }),
-            artificial_stress: a,
-            inv_w_dx: 1.0 / self.kernel.w(self.case.resolution.dx),
+            artificial_stress: case.numerics.artificial_stress,
+            inv_w_dx: 1.0 / kernel.w(case.resolution.dx),
         }
     }
 
