@@ -5,6 +5,13 @@
 //! A pair interaction is one soil particle meeting one neighbour (soil or
 //! boundary) inside the kernel support in one evaluation of the rates; a step
 //! has two evaluations.
+//!
+//! Every case starts from its lattice with each coordinate moved by up to
+//! +-5 % of dx: on a perfect lattice every neighbour sits where it sat for
+//! the previous particle, the branches of the pair loop repeat and are all
+//! predicted, and the solver runs ~20 % faster than on any state a flow
+//! reaches. The `shuffled` cases also store the particles in random order
+//! (a flow that has mixed), with and without the reordering by cell.
 
 use crate::case::Case;
 use crate::simulation::Simulation;
@@ -29,20 +36,61 @@ pub struct Row {
     pub peak_rss_bytes: u64,
     /// Peak resident memory over all (moving and boundary) particles.
     pub bytes_per_particle: Real,
+    /// Wall seconds per simulated second (the case's own time step).
+    pub wall_s_per_simulated_s: Real,
 }
 
 /// One benchmark: a case, how many steps, on how many threads.
+#[derive(Clone)]
 pub struct Job {
     pub label: String,
     pub case: Case,
     pub steps: u64,
     pub threads: usize,
+    /// Store the particles in random order before the first step.
+    pub shuffle: bool,
+    /// Reorder the particles by cell as the solver does (off only to measure it).
+    pub reorder: bool,
+}
+
+impl Job {
+    fn new(label: &str, case: Case, steps: u64) -> Self {
+        Self {
+            label: label.into(),
+            case,
+            steps,
+            threads: 1,
+            shuffle: false,
+            reorder: true,
+        }
+    }
 }
 
 /// A 3D block of `n` moving particles (about twice as long as wide and high)
 /// collapsing in a tank, at the model's defaults.
 pub fn block3d(n: usize) -> Case {
-    let dx = 0.002;
+    block(n, 0.002, LABORATORY)
+}
+
+/// Sand-like laboratory material (Bui et al. 2008 scale).
+const LABORATORY: &str = "density = 1500.0
+youngs_modulus = 1.0e6
+poisson_ratio = 0.3
+friction_angle = 30.0
+viscosity_alpha = 0.1";
+
+/// The Yigong avalanche's material (Huang et al.: phi 7.4 deg, c 38.1 kPa;
+/// density and E are not in the paper: 2000 kg/m^3 and 50 MPa, a debris
+/// stiffness at field scale, sound speed 183 m/s).
+const YIGONG: &str = "density = 2000.0
+youngs_modulus = 5.0e7
+poisson_ratio = 0.3
+friction_angle = 7.4
+cohesion = 38100.0
+viscosity_alpha = 0.1";
+
+/// A block of `n` particles at spacing `dx`, twice as long as wide and high.
+fn block(n: usize, dx: Real, material: &str) -> Case {
     let side = ((n as Real) / 2.0).cbrt();
     let (w, h) = (side * dx, side * dx);
     let l = 2.0 * side * dx;
@@ -52,13 +100,9 @@ dimension = 3
 [resolution]
 dx = {dx}
 [time]
-end = 1.0
+end = 1000.0
 [material]
-density = 1500.0
-youngs_modulus = 1.0e6
-poisson_ratio = 0.3
-friction_angle = 30.0
-viscosity_alpha = 0.1
+{material}
 [column]
 length = {l}
 height = {h}
@@ -69,6 +113,24 @@ length = {d}
         d = 2.0 * l
     );
     Case::parse(&text, "block3d", Path::new("."), &[]).expect("valid bench case")
+}
+
+/// The paper's Yigong size: about 70,000 moving particles at dx 16 m (a
+/// source of about 3e8 m^3) in a tank whose floor is a flat terrain, as long
+/// and wide as makes about `boundary` boundary particles in all: what the pair
+/// loops see of a DEM terrain (its far parts are never visited).
+pub fn yigong_size(boundary: usize) -> Case {
+    let mut case = block(70_000, 16.0, YIGONG);
+    let dx = case.resolution.dx;
+    let layers = case.boundary.layers.expect("resolved") as Real;
+    let walls = case.column.height / dx;
+    // Floor `layers (m + 2 layers)(m/2 + 2 layers)` plus the walls around it,
+    // `2 layers walls (1.5 m)`, for a floor m by m/2 spacings.
+    let (a, b) = (layers / 2.0, layers * (3.0 * walls + 3.0 * layers));
+    let m = (-b + (b * b + 4.0 * a * boundary as Real).sqrt()) / (2.0 * a);
+    case.domain.length = m * dx;
+    case.domain.width = Some(0.5 * m * dx);
+    case
 }
 
 /// The shipped Bui et al. 2008 case at spacing `dx`.
@@ -85,29 +147,40 @@ pub fn bui2008(dx: Real) -> Case {
 
 /// The benchmark set: `quick` runs in well under a minute (for CI).
 pub fn jobs(quick: bool, threads: &[usize]) -> Vec<Job> {
-    let mut cases: Vec<(String, Case, u64)> = if quick {
+    let cases = if quick {
         vec![
-            ("bui2008 (4 dx)".into(), bui2008(0.005), 100),
-            ("block3d 10k".into(), block3d(10_000), 10),
+            Job::new("bui2008 (4 dx)", bui2008(0.005), 100),
+            Job::new("block3d 10k", block3d(10_000), 10),
+            Job::new("yigong 70k/200k", yigong_size(200_000), 2),
         ]
     } else {
+        let shuffled = Job {
+            shuffle: true,
+            ..Job::new("block3d 200k shuf", block3d(200_000), 5)
+        };
         vec![
-            ("bui2008".into(), bui2008(0.00125), 200),
-            ("block3d 10k".into(), block3d(10_000), 100),
-            ("block3d 100k".into(), block3d(100_000), 10),
-            ("block3d 200k".into(), block3d(200_000), 5),
-            ("block3d 1M".into(), block3d(1_000_000), 2),
-            ("block3d 2M".into(), block3d(2_000_000), 2),
+            Job::new("bui2008", bui2008(0.00125), 200),
+            Job::new("block3d 10k", block3d(10_000), 100),
+            Job::new("block3d 100k", block3d(100_000), 10),
+            Job::new("block3d 200k", block3d(200_000), 5),
+            Job::new("block3d 1M", block3d(1_000_000), 2),
+            Job::new("block3d 2M", block3d(2_000_000), 2),
+            Job {
+                reorder: false,
+                label: "200k shuf, no reorder".into(),
+                ..shuffled.clone()
+            },
+            shuffled,
+            Job::new("yigong 70k/1.4M", yigong_size(1_400_000), 10),
+            Job::new("yigong 70k/2.8M", yigong_size(2_800_000), 10),
         ]
     };
     let mut out = Vec::new();
-    for (label, case, steps) in cases.drain(..) {
-        for &t in threads {
+    for case in cases {
+        for &threads in threads {
             out.push(Job {
-                label: label.clone(),
-                case: case.clone(),
-                steps,
-                threads: t,
+                threads,
+                ..case.clone()
             });
         }
     }
@@ -129,13 +202,19 @@ pub fn run(job: &Job) -> Row {
 
 fn measure<const D: usize>(job: &Job) -> Row {
     let mut sim = Simulation::<D>::new(job.case.clone());
+    disorder(&mut sim, job.shuffle);
+    if !job.reorder {
+        sim.reorder_interval = None;
+    }
     let neighbours = sim.mean_neighbours();
     sim.step().expect("bench case runs"); // warm-up: allocations, thread start
+    let start_time = sim.time;
     let start = Instant::now();
     for _ in 0..job.steps {
         sim.step().expect("bench case runs");
     }
     let wall = start.elapsed().as_secs_f64();
+    let simulated = sim.time - start_time;
     let moving = sim.soil.len();
     let particle_steps = moving as Real * job.steps as Real;
     let peak = peak_rss();
@@ -152,6 +231,33 @@ fn measure<const D: usize>(job: &Job) -> Row {
         ns_per_particle_step: 1e9 * wall / particle_steps,
         peak_rss_bytes: peak,
         bytes_per_particle: peak as Real / (moving + sim.walls.len()) as Real,
+        wall_s_per_simulated_s: wall / simulated,
+    }
+}
+
+/// Moves every soil coordinate by up to +-5 % of dx (seeded, the same in
+/// every run) and, with `shuffle`, stores the particles in random order.
+fn disorder<const D: usize>(sim: &mut Simulation<D>, shuffle: bool) {
+    let mut seed: u64 = 0x7a15;
+    let mut uniform = move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as Real / (1u64 << 53) as Real
+    };
+    let dx = sim.case.resolution.dx;
+    for x in &mut sim.soil.x {
+        for c in x.iter_mut() {
+            *c += (uniform() - 0.5) * 0.1 * dx;
+        }
+    }
+    if shuffle {
+        let mut order: Vec<u32> = (0..sim.soil.len() as u32).collect();
+        for k in (1..order.len()).rev() {
+            let j = ((uniform() * (k + 1) as Real) as usize).min(k);
+            order.swap(k, j);
+        }
+        sim.soil.permute(&order, &mut Vec::new());
     }
 }
 
@@ -176,7 +282,7 @@ fn peak_rss() -> u64 {
 /// The table `talus bench` prints.
 pub fn format_table(rows: &[Row]) -> String {
     let mut s = format!(
-        "{:<16} {:>3} {:>9} {:>9} {:>7} {:>3} {:>6} {:>12} {:>12} {:>10} {:>10} {:>8}\n",
+        "{:<22} {:>3} {:>9} {:>9} {:>7} {:>3} {:>6} {:>12} {:>12} {:>10} {:>10} {:>8} {:>11}\n",
         "case",
         "dim",
         "moving",
@@ -188,11 +294,12 @@ pub fn format_table(rows: &[Row]) -> String {
         "pairs/s",
         "ns/p-step",
         "peak MiB",
-        "B/part"
+        "B/part",
+        "wall/sim s"
     );
     for r in rows {
         s += &format!(
-            "{:<16} {:>3} {:>9} {:>9} {:>7.1} {:>3} {:>6} {:>12.3e} {:>12.3e} {:>10.1} {:>10.1} {:>8.0}\n",
+            "{:<22} {:>3} {:>9} {:>9} {:>7.1} {:>3} {:>6} {:>12.3e} {:>12.3e} {:>10.1} {:>10.1} {:>8.0} {:>11.3e}\n",
             r.case,
             r.dimension,
             r.moving,
@@ -204,7 +311,39 @@ pub fn format_table(rows: &[Row]) -> String {
             r.pair_interactions_per_s,
             r.ns_per_particle_step,
             r.peak_rss_bytes as Real / 1048576.0,
-            r.bytes_per_particle
+            r.bytes_per_particle,
+            r.wall_s_per_simulated_s
+        );
+    }
+    s + &memory_and_projection(rows)
+}
+
+/// What the rows imply: bytes per boundary particle (two rows with the same
+/// moving mass, different terrain), bytes per moving particle (two sizes of
+/// block, less their boundary), and the time of a 360 s Yigong run.
+fn memory_and_projection(rows: &[Row]) -> String {
+    let find = |label: &str| rows.iter().find(|r| r.case == label && r.threads == 1);
+    let slope = |a: &Row, b: &Row, other: Real, per: usize| {
+        (b.peak_rss_bytes as Real - a.peak_rss_bytes as Real - other) / per as Real
+    };
+    let mut s = String::new();
+    if let (Some(a), Some(b)) = (find("yigong 70k/1.4M"), find("yigong 70k/2.8M")) {
+        let per_boundary = slope(a, b, 0.0, b.boundary - a.boundary);
+        s += &format!(
+            "memory: {per_boundary:.0} bytes per boundary particle (yigong 1.4M -> 2.8M)\n"
+        );
+        if let (Some(c), Some(d)) = (find("block3d 1M"), find("block3d 2M")) {
+            let walls = (d.boundary as Real - c.boundary as Real) * per_boundary;
+            let per_moving = slope(c, d, walls, d.moving - c.moving);
+            s += &format!("memory: {per_moving:.0} bytes per moving particle (block3d 1M -> 2M)\n");
+        }
+    }
+    for r in rows.iter().filter(|r| r.case.starts_with("yigong")) {
+        s += &format!(
+            "{} on {} threads: 360 s of flow would take {:.0} min at this time step\n",
+            r.case,
+            r.threads,
+            360.0 * r.wall_s_per_simulated_s / 60.0
         );
     }
     s

@@ -15,10 +15,10 @@
 //! viscous limit of mu(I)), from the rates at the start of the step, and
 //! never steps past a stage time or an output time.
 
-use crate::particles::Soil;
+use crate::particles::{Soil, State};
 use crate::physics::{Neighbourhood, Rate};
 use crate::simulation::Simulation;
-use crate::space::Real;
+use crate::space::{Real, Sym3};
 use rayon::prelude::*;
 
 /// Why a run stopped early.
@@ -29,10 +29,15 @@ pub struct Diverged(pub String);
 impl<const D: usize> Simulation<D> {
     /// Fills `self.rates` for the current state or, with `scratch`, the scratch state.
     fn evaluate(&mut self, scratch: bool) {
-        let state = if scratch { &self.scratch } else { &self.soil };
+        let state = if scratch {
+            &self.scratch
+        } else {
+            &self.soil.state
+        };
         self.soil_cells.build(&state.x);
         let around = Neighbourhood {
-            soil: state,
+            soil: &self.soil,
+            state,
             walls: &self.walls,
             soil_cells: &self.soil_cells,
             wall_cells: &self.wall_cells,
@@ -92,6 +97,7 @@ impl<const D: usize> Simulation<D> {
     /// a stage time or the end time).
     pub fn step_until(&mut self, limit: Real) -> Result<(), Diverged> {
         self.apply_stages();
+        self.reorder_when_due();
         self.evaluate(false);
         let mut dt = self.stable_dt();
         // The clock lands exactly on the first of these times the step reaches.
@@ -111,7 +117,7 @@ impl<const D: usize> Simulation<D> {
         self.evaluate(true);
         self.advance(dt, Substep::Full);
         self.check(&self.scratch)?;
-        std::mem::swap(&mut self.soil, &mut self.scratch);
+        std::mem::swap(&mut self.soil.state, &mut self.scratch);
         self.time = lands_on.unwrap_or(self.time + dt);
         self.steps += 1;
         self.dt = dt;
@@ -119,7 +125,7 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// Every soil particle finite and inside the domain box.
-    fn check(&self, s: &Soil<D>) -> Result<(), Diverged> {
+    fn check(&self, s: &State<D>) -> Result<(), Diverged> {
         let bad = (0..s.len()).into_par_iter().find_first(|&i| {
             let finite = s.x[i].iter().chain(s.v[i].iter()).all(|c| c.is_finite())
                 && s.rho[i].is_finite()
@@ -144,13 +150,14 @@ impl<const D: usize> Simulation<D> {
                     )
                 };
                 Err(Diverged(format!(
-                    "soil particle {i} {what} during step {} at t = {:.6} s \
+                    "soil particle {id} {what} during step {} at t = {:.6} s \
                      (x = {:?}, v = {:?}, rho = {}); {advice}",
                     self.steps + 1,
                     self.time,
                     s.x[i].as_slice(),
                     s.v[i].as_slice(),
-                    s.rho[i]
+                    s.rho[i],
+                    id = self.soil.id[i]
                 )))
             }
         }
@@ -171,7 +178,7 @@ enum Substep {
 /// into `[0, period)` along a periodic x).
 fn advance<const D: usize>(
     from: &Soil<D>,
-    out: &mut Soil<D>,
+    out: &mut State<D>,
     rates: &[Rate<D>],
     materials: &[crate::material::DruckerPrager],
     dt: Real,
@@ -205,7 +212,7 @@ fn advance<const D: usize>(
             *v = v_new;
             *rho = from.rho[i] + r.drho * dt;
             let m = &materials[from.material[i] as usize];
-            *sigma = m.admissible(&(from.sigma[i] + r.dsigma * dt));
+            *sigma = Sym3::from(&m.admissible(&from.sigma[i].add_scaled(&r.dsigma, dt).tensor()));
             *adps = from.adps[i]
                 + if full {
                     r.dlambda * dt * inv_sqrt3

@@ -312,7 +312,8 @@ mod tests {
             Tensor3::zeros(),
             0,
         );
-        for (x, v) in soil.x.iter().zip(soil.v.iter_mut()) {
+        let state = &mut soil.state;
+        for (x, v) in state.x.iter().zip(state.v.iter_mut()) {
             *v = Vector::<3>::new(1.0 + x[2], 0.0, -2.0 * x[0]);
         }
         let f = VelocityField::sample(&soil, &kernel, dx, 0.05);

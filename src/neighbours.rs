@@ -1,8 +1,11 @@
 //! Neighbour search: a cell-linked list over a uniform grid.
 //!
-//! The grid covers a fixed box (the case's domain plus a margin) with cells of
-//! the kernel support, so all neighbours of a particle lie in its own and the
-//! `3^D - 1` surrounding cells. Particles are bucketed by a counting sort
+//! The grid covers a fixed box (the case's domain plus a margin) with cells
+//! of half the search radius, so all neighbours of a particle lie in the
+//! `5^D` block of cells around its own: that block holds 40 % fewer
+//! candidates than the `3^D` block of cells of the full radius (in 3D,
+//! 216 against 373 cell volumes of dx^3 at h = 1.2 dx), and testing
+//! candidates is a third of the pair loop's time. Particles are bucketed by a counting sort
 //! (two passes, no allocation once the buffers have grown) over the block of
 //! cells they occupy. A particle outside the
 //! box is clamped into an edge cell: the pairs it then meets are farther than
@@ -10,11 +13,15 @@
 //! the domain is detected and reported by the simulation.
 //!
 //! Along x the grid may be periodic (`periodic_along_x`): the cells then
-//! divide the box's length exactly, each at least the support wide, and the
-//! first and last columns of cells are neighbours; `for_each_image` gives
+//! divide the box's length exactly, each at least half the radius wide, and
+//! the first and last columns of cells are neighbours; `for_each_image` gives
 //! each candidate with the shift of its nearest image.
 
 use crate::space::{Real, Vector};
+
+/// Cells per search radius: the block searched reaches this many cells to
+/// each side.
+const REACH: usize = 2;
 
 pub struct CellList<const D: usize> {
     origin: Vector<D>,
@@ -37,8 +44,9 @@ pub struct CellList<const D: usize> {
 }
 
 impl<const D: usize> CellList<D> {
-    /// A grid over `[lo, hi]` with cells no smaller than `cell_size`.
-    pub fn new(lo: Vector<D>, hi: Vector<D>, cell_size: Real) -> Self {
+    /// A grid over `[lo, hi]` that finds the particles within `radius`.
+    pub fn new(lo: Vector<D>, hi: Vector<D>, radius: Real) -> Self {
+        let cell_size = radius / REACH as Real;
         let mut dims = [1usize; D];
         for (a, d) in dims.iter_mut().enumerate() {
             *d = (((hi[a] - lo[a]) / cell_size).ceil() as usize).max(1);
@@ -56,11 +64,14 @@ impl<const D: usize> CellList<D> {
         }
     }
 
-    /// The grid made periodic along x over its box's length, which must hold
-    /// at least three cells of the size it was made with.
-    pub fn periodic_along_x(mut self, length: Real, cell_size: Real) -> Self {
-        let n = (length / cell_size).floor() as usize;
-        assert!(n >= 3, "a periodic length of at least three cells");
+    /// The grid made periodic along x over its box's length, which must be
+    /// at least 2.5 times the radius it was made with.
+    pub fn periodic_along_x(mut self, length: Real, radius: Real) -> Self {
+        let n = (length / (radius / REACH as Real)).floor() as usize;
+        assert!(
+            n > 2 * REACH,
+            "a periodic length of at least 2.5 search radii"
+        );
         self.dims[0] = n;
         self.inv_cell[0] = n as Real / length;
         self.periodic_x = true;
@@ -136,9 +147,15 @@ impl<const D: usize> CellList<D> {
         self.cell_start[0] = 0;
     }
 
+    /// The particle indices of the last build, cell by cell (by index within
+    /// a cell): the order that puts neighbours close in memory.
+    pub fn order(&self) -> &[u32] {
+        &self.sorted
+    }
+
     /// Calls `f(j)` for every particle in the cells around `x` (a superset of
-    /// those within one cell size), in a fixed order: the 3^D block in
-    /// odometer order, axis 0 innermost, by index within a cell.
+    /// those within the radius), in a fixed order: the `(2 REACH + 1)^D` block
+    /// in odometer order, axis 0 innermost, by index within a cell.
     #[inline(always)]
     pub fn for_each_candidate(&self, x: &Vector<D>, mut f: impl FnMut(usize)) {
         self.for_each_image(x, |j, _| f(j));
@@ -155,23 +172,30 @@ impl<const D: usize> CellList<D> {
         let mut hi = [0usize; D];
         for a in 0..D {
             let end = self.first[a] + self.extent[a] - 1;
-            lo[a] = c[a].saturating_sub(1).max(self.first[a]);
-            hi[a] = (c[a] + 1).min(end);
+            lo[a] = c[a].saturating_sub(REACH).max(self.first[a]);
+            hi[a] = (c[a] + REACH).min(end);
             if lo[a] > hi[a] {
                 return; // the block misses every occupied cell
             }
         }
-        // Runs of cells along x, each with the query's image: one run, or two
-        // where a periodic block wraps (an empty second run otherwise).
+        // Runs of cells along x, each with the query's image: one run, and on
+        // a periodic x a second where the block wraps past either end (an
+        // empty one otherwise; the length holds more than 2 REACH cells, so
+        // the block never wraps both ways).
         let n = self.dims[0];
+        let length = n as Real / self.inv_cell[0];
         let mut shifted = *x;
-        shifted[0] += n as Real / self.inv_cell[0];
+        shifted[0] += length;
         let mut back = *x;
-        back[0] -= n as Real / self.inv_cell[0];
-        let runs = match (self.periodic_x, c[0]) {
-            (true, 0) => [(0, 1, x), (n - 1, n - 1, &shifted)],
-            (true, k) if k == n - 1 => [(0, 0, &back), (n - 2, n - 1, x)],
-            _ => [(lo[0], hi[0], x), (1, 0, x)],
+        back[0] -= length;
+        let runs = if !self.periodic_x {
+            [(lo[0], hi[0], x), (1, 0, x)]
+        } else if c[0] < REACH {
+            [(lo[0], hi[0], x), (n + c[0] - REACH, n - 1, &shifted)]
+        } else if c[0] + REACH >= n {
+            [(lo[0], hi[0], x), (0, c[0] + REACH - n, &back)]
+        } else {
+            [(lo[0], hi[0], x), (1, 0, x)]
         };
         // One call site of `f`, so that it inlines into the loop.
         let mut k = lo;
@@ -249,7 +273,7 @@ mod tests {
         let mut seen = Vec::new();
         cl.for_each_candidate(&Vector::<2>::new(5.0, 5.0), |j| seen.push(j));
         assert!(seen.is_empty());
-        cl.for_each_candidate(&Vector::<2>::new(0.25, 0.05), |j| seen.push(j));
+        cl.for_each_candidate(&Vector::<2>::new(0.2, 0.05), |j| seen.push(j));
         assert_eq!(seen, vec![1]);
         cl.build(&[]);
         cl.for_each_candidate(&Vector::<2>::new(0.05, 0.05), |j| seen.push(j));

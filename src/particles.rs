@@ -2,27 +2,51 @@
 //! as a structure of arrays.
 
 use crate::physics::WallCondition;
-use crate::space::{Real, Tensor3, Vector};
+use crate::space::{Real, Sym3, Tensor3, Vector};
 use serde::{Deserialize, Serialize};
 
-/// Moving (soil) particles.
+/// The evolving state of the soil particles: what a time step advances
+/// (the integrator keeps a second one for its half step).
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
-pub struct Soil<const D: usize> {
+pub struct State<const D: usize> {
     pub x: Vec<Vector<D>>,
     pub v: Vec<Vector<D>>,
     pub rho: Vec<Real>,
     /// Total (elasto-plastic) Cauchy stress, tension-positive, 3x3.
-    pub sigma: Vec<Tensor3>,
+    pub sigma: Vec<Sym3>,
     /// Accumulated deviatoric plastic strain.
     pub adps: Vec<Real>,
+}
+
+/// Moving (soil) particles: their state (read through `Deref`: `soil.x`)
+/// and what a step does not change. The simulation reorders them by cell as
+/// they move (`id` is each particle's index in the order the case built them).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct Soil<const D: usize> {
+    pub state: State<D>,
     /// Initial positions, for displacements and the moved region.
     pub x0: Vec<Vector<D>>,
     pub mass: Vec<Real>,
     /// Index into the simulation's material table.
     pub material: Vec<u16>,
+    /// Index of the particle in the order the case built them.
+    pub id: Vec<u32>,
 }
 
-impl<const D: usize> Soil<D> {
+impl<const D: usize> std::ops::Deref for Soil<D> {
+    type Target = State<D>;
+    fn deref(&self) -> &State<D> {
+        &self.state
+    }
+}
+
+impl<const D: usize> std::ops::DerefMut for Soil<D> {
+    fn deref_mut(&mut self) -> &mut State<D> {
+        &mut self.state
+    }
+}
+
+impl<const D: usize> State<D> {
     pub fn len(&self) -> usize {
         self.x.len()
     }
@@ -30,17 +54,68 @@ impl<const D: usize> Soil<D> {
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
     }
+}
 
+impl<const D: usize> Soil<D> {
     /// Appends a particle at rest.
     pub fn push(&mut self, x: Vector<D>, rho: Real, mass: Real, sigma: Tensor3, material: u16) {
-        self.x.push(x);
-        self.v.push(Vector::<D>::zeros());
-        self.rho.push(rho);
-        self.sigma.push(sigma);
-        self.adps.push(0.0);
+        self.state.x.push(x);
+        self.state.v.push(Vector::<D>::zeros());
+        self.state.rho.push(rho);
+        self.state.sigma.push(Sym3::from(&sigma));
+        self.state.adps.push(0.0);
         self.x0.push(x);
         self.mass.push(mass);
         self.material.push(material);
+        self.id.push(self.id.len() as u32);
+    }
+
+    /// Puts the particles in the order `order` (`new[k] = old[order[k]]`, a
+    /// permutation), in place; `seen` is scratch space.
+    pub fn permute(&mut self, order: &[u32], seen: &mut Vec<bool>) {
+        assert_eq!(order.len(), self.len(), "a permutation of every particle");
+        let s = &mut self.state;
+        permute(&mut s.x, order, seen);
+        permute(&mut s.v, order, seen);
+        permute(&mut s.rho, order, seen);
+        permute(&mut s.sigma, order, seen);
+        permute(&mut s.adps, order, seen);
+        permute(&mut self.x0, order, seen);
+        permute(&mut self.mass, order, seen);
+        permute(&mut self.material, order, seen);
+        permute(&mut self.id, order, seen);
+    }
+
+    /// The index of each particle by id: `by_id()[id]` is where it is now.
+    pub fn by_id(&self) -> Vec<u32> {
+        let mut at = vec![0u32; self.len()];
+        for (k, &id) in self.id.iter().enumerate() {
+            at[id as usize] = k as u32;
+        }
+        at
+    }
+}
+
+/// `v[k] = old v[order[k]]` in place, one cycle of the permutation at a time.
+fn permute<T: Copy>(v: &mut [T], order: &[u32], seen: &mut Vec<bool>) {
+    seen.clear();
+    seen.resize(v.len(), false);
+    for start in 0..v.len() {
+        if seen[start] {
+            continue;
+        }
+        let first = v[start];
+        let mut k = start;
+        loop {
+            seen[k] = true;
+            let from = order[k] as usize;
+            if from == start {
+                v[k] = first;
+                break;
+            }
+            v[k] = v[from];
+            k = from;
+        }
     }
 }
 
@@ -58,11 +133,56 @@ pub struct Walls<const D: usize> {
 }
 
 impl<const D: usize> Walls<D> {
+    /// The same particles in the order `order` (indices into `self`).
+    pub fn permuted(&self, order: &[u32]) -> Self {
+        let pick = |k: &u32| *k as usize;
+        Self {
+            x: order.iter().map(|k| self.x[pick(k)]).collect(),
+            normal: order.iter().map(|k| self.normal[pick(k)]).collect(),
+            condition: order.iter().map(|k| self.condition[pick(k)]).collect(),
+            volume: self.volume,
+        }
+    }
+
     pub fn len(&self) -> usize {
         self.x.len()
     }
 
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn permute_puts_every_field_in_the_new_order() {
+        let mut soil = Soil::<2>::default();
+        for k in 0..7 {
+            let x = Vector::<2>::new(k as Real, 0.0);
+            soil.push(
+                x,
+                1000.0 + k as Real,
+                k as Real,
+                Tensor3::identity() * k as Real,
+                k,
+            );
+        }
+        // Two cycles (0 3 5) (1 6) and fixed points 2, 4.
+        let order = [3u32, 6, 2, 5, 4, 0, 1];
+        soil.permute(&order, &mut Vec::new());
+        for (k, &from) in order.iter().enumerate() {
+            let f = from as Real;
+            assert_eq!(soil.id[k], from);
+            assert_eq!(soil.x[k][0], f);
+            assert_eq!(soil.x0[k][0], f);
+            assert_eq!(soil.rho[k], 1000.0 + f);
+            assert_eq!(soil.mass[k], f);
+            assert_eq!(soil.sigma[k][(1, 1)], f);
+            assert_eq!(soil.material[k], from as u16);
+        }
+        assert_eq!(soil.by_id(), vec![5, 6, 2, 0, 4, 3, 1]);
     }
 }

@@ -21,8 +21,8 @@
 use crate::kernel::Kernel;
 use crate::material::DruckerPrager;
 use crate::neighbours::CellList;
-use crate::particles::{Soil, Walls};
-use crate::space::{Matrix, Real, Tensor3, Vector, embed, in_plane, symmetric_eigen};
+use crate::particles::{Soil, State, Walls};
+use crate::space::{Matrix, Real, Sym3, Tensor3, Vector, embed, in_plane, symmetric_eigen};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -69,7 +69,7 @@ pub struct Model<'a, const D: usize> {
 pub struct Rate<const D: usize> {
     pub drho: Real,
     pub acc: Vector<D>,
-    pub dsigma: Tensor3,
+    pub dsigma: Sym3,
     /// Plastic multiplier rate (for the accumulated plastic strain).
     pub dlambda: Real,
 }
@@ -79,7 +79,7 @@ impl<const D: usize> Default for Rate<D> {
         Self {
             drho: 0.0,
             acc: Vector::<D>::zeros(),
-            dsigma: Tensor3::zeros(),
+            dsigma: Sym3::default(),
             dlambda: 0.0,
         }
     }
@@ -90,39 +90,46 @@ impl<const D: usize> Default for Rate<D> {
 pub struct Side<const D: usize> {
     v: Vector<D>,
     rho: Real,
-    mass: Real,
-    sigma: Matrix<D>,
-    art: Matrix<D>,
-    sound_speed: Real,
-    alpha: Real,
-    /// Whether `art` is not zero (most compressed particles have none).
-    stretched: bool,
+    /// The volume `V = m/rho` (the mass is `rho V`).
+    volume: Real,
+    /// The in-plane stress times the volume, `V sigma` (see `Sums`).
+    stress_volume: Matrix<D>,
+    /// Index into the material table (sound speed, viscosity alpha).
+    material: u16,
+    /// Index of the particle's artificial stress in `Scratch::arts`, or
+    /// `NO_ART` (most particles are compressed and have none).
+    art: u32,
 }
+
+/// `Side::art` of a particle without artificial stress.
+const NO_ART: u32 = u32::MAX;
+/// `Side::art` of a particle the cheap test could not clear (pre-pass only).
+const MAYBE_ART: u32 = u32::MAX - 1;
 
 impl<const D: usize> Side<D> {
     /// What a wall particle of volume `volume` and normal `n` shows to this
     /// soil particle: its density, and its velocity and stress extended across
     /// the wall. No slip: `v_j = -v_i` and `sigma_j = sigma_i`. Free slip: the
     /// mirror image under the reflection `M = I - 2 n n^T`, `v_j = M v_i`,
-    /// `sigma_j = M sigma_i M` (and `R_j = M R_i M`): the normal velocity
-    /// reverses and so does the shear stress on the wall, which therefore
-    /// exerts no tangential traction.
+    /// `sigma_j = M sigma_i M` (and `R_j = M R_i M`, `mirror`): the normal
+    /// velocity reverses and so does the shear stress on the wall, which
+    /// therefore exerts no tangential traction.
     #[inline(always)]
     fn image(&self, condition: WallCondition, n: &Vector<D>, volume: Real) -> Side<D> {
-        let mass = self.rho * volume;
+        let stress_volume = self.stress_volume * (volume / self.volume);
         match condition {
             WallCondition::NoSlip => Side {
                 v: -self.v,
-                mass,
+                volume,
+                stress_volume,
                 ..*self
             },
             WallCondition::FreeSlip => {
                 let m = Matrix::<D>::identity() - n * n.transpose() * 2.0;
                 Side {
                     v: m * self.v,
-                    mass,
-                    sigma: m * self.sigma * m,
-                    art: m * self.art * m,
+                    volume,
+                    stress_volume: m * stress_volume * m,
                     ..*self
                 }
             }
@@ -130,27 +137,48 @@ impl<const D: usize> Side<D> {
     }
 }
 
-/// What one pass over a particle's neighbours sums: `add` takes each
-/// candidate pair (inlined at both call sites of `Neighbourhood::for_each`,
-/// so that each pass compiles to one loop without calls).
+/// What one pass over a particle's neighbours sums: `add` takes each pair
+/// inside the support, `x_ij = x_i - x_j` with `r^2 = |x_ij|^2 > 0`
+/// (inlined where `Neighbourhood::for_each` calls it, so that each pass
+/// compiles to loops without calls).
+/// `art_j` is j's artificial stress, where it has one.
 trait PairSum<const D: usize> {
-    fn add(&mut self, xij: &Vector<D>, j: &Side<D>);
+    fn add(&mut self, xij: &Vector<D>, r2: Real, j: &Side<D>, art_j: Option<&Matrix<D>>);
 }
 
-/// Running sums of particle i over its neighbours: density rate, acceleration
-/// and velocity gradient.
+/// Running sums of particle i over its neighbours: density rate, velocity
+/// gradient, and the acceleration in three parts. The stress term is summed
+/// factored, `sum_j m_j (sigma_i + sigma_j)/(rho_i rho_j) grad W =
+/// (sigma_i sum_j V_j grad W + sum_j V_j sigma_j grad W)/rho_i` (`V_j =
+/// m_j/rho_j`): two vector sums instead of a tensor per pair, the same
+/// equation up to round-off.
 struct Sums<'a, 'm, const D: usize> {
     model: &'a Model<'m, D>,
     me: Side<D>,
+    my_art: Option<&'a Matrix<D>>,
     drho: Real,
-    acc: Vector<D>,
     grad_v: Matrix<D>,
+    /// `sum_j V_j grad_i W_ij`.
+    volume_gradient: Vector<D>,
+    /// `sum_j V_j sigma_j grad_i W_ij`.
+    stress_force: Vector<D>,
+    /// The viscosity and artificial-stress terms of the acceleration.
+    acc: Vector<D>,
+}
+
+impl<const D: usize> Sums<'_, '_, D> {
+    /// The acceleration, gravity aside.
+    fn acceleration(&self) -> Vector<D> {
+        let me = &self.me;
+        (me.stress_volume * self.volume_gradient / me.volume + self.stress_force) / me.rho
+            + self.acc
+    }
 }
 
 impl<const D: usize> PairSum<D> for Sums<'_, '_, D> {
     #[inline(always)]
-    fn add(&mut self, xij: &Vector<D>, j: &Side<D>) {
-        self.model.interact(xij, j, self);
+    fn add(&mut self, xij: &Vector<D>, r2: Real, j: &Side<D>, art_j: Option<&Matrix<D>>) {
+        self.model.interact(xij, r2, j, art_j, self);
     }
 }
 
@@ -163,10 +191,9 @@ struct GradientSum<'a, 'm, const D: usize> {
 
 impl<const D: usize> PairSum<D> for GradientSum<'_, '_, D> {
     #[inline(always)]
-    fn add(&mut self, xij: &Vector<D>, j: &Side<D>) {
-        if let Some((_, _, grad)) = self.model.gradient(xij) {
-            self.grad_v += Model::velocity_gradient(&self.me, j, &grad);
-        }
+    fn add(&mut self, xij: &Vector<D>, r2: Real, j: &Side<D>, _: Option<&Matrix<D>>) {
+        let (_, grad) = self.model.gradient(xij, r2);
+        self.grad_v += Model::velocity_gradient(&self.me, j, &grad);
     }
 }
 
@@ -174,17 +201,7 @@ impl<const D: usize> PairSum<D> for GradientSum<'_, '_, D> {
 /// `R'_kk = -epsilon eta_k / rho^2` for `eta_k > 0`, rotate back.
 pub fn artificial_stress<const D: usize>(sigma: &Tensor3, rho: Real, epsilon: Real) -> Matrix<D> {
     let s = in_plane::<D>(sigma);
-    // All eigenvalues are <= 0 when every Gershgorin disc lies left of zero:
-    // the common compressed state costs no decomposition.
-    let compressed = (0..D).all(|r| {
-        s[(r, r)]
-            + (0..D)
-                .filter(|&c| c != r)
-                .map(|c| s[(r, c)].abs())
-                .sum::<Real>()
-            <= 0.0
-    });
-    if compressed || epsilon == 0.0 {
+    if compressed(&s) || epsilon == 0.0 {
         return Matrix::<D>::zeros();
     }
     let (eta, q) = symmetric_eigen(&s);
@@ -198,90 +215,163 @@ pub fn artificial_stress<const D: usize>(sigma: &Tensor3, rho: Real, epsilon: Re
     q * Matrix::<D>::from_diagonal(&r) * q.transpose()
 }
 
+/// Whether every eigenvalue of `s` is <= 0 by Gershgorin's theorem (every
+/// disc left of zero): the common compressed state needs no decomposition.
+fn compressed<const D: usize>(s: &Matrix<D>) -> bool {
+    (0..D).all(|r| {
+        s[(r, r)]
+            + (0..D)
+                .filter(|&c| c != r)
+                .map(|c| s[(r, c)].abs())
+                .sum::<Real>()
+            <= 0.0
+    })
+}
+
 /// Scratch space of `Model::rates`, kept between calls so that a step allocates nothing.
 #[derive(Default)]
 pub struct Scratch<const D: usize> {
     sides: Vec<Side<D>>,
+    /// The particles that may carry artificial stress, and their `R`.
+    stretched: Vec<u32>,
+    arts: Vec<Matrix<D>>,
     /// mu(I): each particle's viscous stress and kinematic viscosity `eta/rho`.
     viscous: Vec<(Matrix<D>, Real)>,
     /// The largest kinematic viscosity of the last evaluation, m^2/s.
     pub max_kinematic_viscosity: Real,
 }
 
-/// The particles around a soil particle: the soil, its cell list, the
-/// boundary and its cell list.
+/// The particles around a soil particle: the soil (its masses and
+/// materials), the state being evaluated (the soil's own or the half step's),
+/// its cell list, the boundary and its cell list.
 pub struct Neighbourhood<'a, const D: usize> {
     pub soil: &'a Soil<D>,
+    pub state: &'a State<D>,
     pub walls: &'a Walls<D>,
     pub soil_cells: &'a CellList<D>,
     pub wall_cells: &'a CellList<D>,
 }
 
 impl<const D: usize> Neighbourhood<'_, D> {
-    /// Adds every candidate neighbour of soil particle `i` (other soil
-    /// particles, then the wall images) to `sum`, in a fixed order.
+    /// Adds every neighbour of soil particle `i` inside the kernel support
+    /// (other soil particles, then the wall images) to `sum`, in a fixed order.
     #[inline(always)]
-    fn for_each(&self, i: usize, sides: &[Side<D>], sum: &mut impl PairSum<D>) {
+    fn for_each(&self, i: usize, gathered: &Gathered<'_, D>, sum: &mut impl PairSum<D>) {
+        let Gathered { sides, arts, .. } = *gathered;
+        let support = gathered.support;
         let me = &sides[i];
-        let xi = self.soil.x[i];
-        self.soil_cells.for_each_image(&xi, |j, xi| {
-            if j != i {
-                sum.add(&(xi - self.soil.x[j]), &sides[j]);
-            }
+        let my_art = arts.get(me.art as usize);
+        let xi = self.state.x[i];
+        let soil = &self.state.x;
+        inside(self.soil_cells, &xi, soil, support, |j, xij, r2| {
+            let j = &sides[j];
+            sum.add(xij, r2, j, arts.get(j.art as usize))
         });
         let walls = self.walls;
-        self.wall_cells.for_each_image(&xi, |j, xi| {
-            let image = me.image(walls.condition[j], &walls.normal[j], walls.volume);
-            sum.add(&(xi - walls.x[j]), &image);
-        });
+        // The no-slip image is the same for every wall particle.
+        let no_slip = me.image(WallCondition::NoSlip, &Vector::<D>::zeros(), walls.volume);
+        inside(
+            self.wall_cells,
+            &xi,
+            &walls.x,
+            support,
+            |j, xij, r2| match walls.condition[j] {
+                WallCondition::NoSlip => sum.add(xij, r2, &no_slip, my_art),
+                c => {
+                    let n = &walls.normal[j];
+                    let m = Matrix::<D>::identity() - n * n.transpose() * 2.0;
+                    let mirror = my_art.map(|r| m * r * m);
+                    sum.add(xij, r2, &me.image(c, n, walls.volume), mirror.as_ref())
+                }
+            },
+        );
     }
 }
 
-impl<const D: usize> Model<'_, D> {
-    /// `grad_i W_ij` and r at `x_ij`, or None outside the support (and for r = 0).
-    #[inline(always)]
-    fn gradient(&self, xij: &Vector<D>) -> Option<(Real, Real, Vector<D>)> {
+/// The per-particle data the pair loops read, gathered by the pre-pass.
+#[derive(Clone, Copy)]
+struct Gathered<'a, const D: usize> {
+    sides: &'a [Side<D>],
+    arts: &'a [Matrix<D>],
+    support: Real,
+}
+
+/// Calls `f(j, x_ij, r^2)` for every particle j of `cells` with
+/// `0 < r^2 < support^2` (so never i itself). Gathering the candidates into
+/// a batch first, to take the unpredictable test out of the pair loop's
+/// branches, measured 3 % faster in 3D and 7 % slower in 2D: not done.
+#[inline(always)]
+fn inside<const D: usize>(
+    cells: &CellList<D>,
+    x: &Vector<D>,
+    positions: &[Vector<D>],
+    support: Real,
+    mut f: impl FnMut(usize, &Vector<D>, Real),
+) {
+    let s2 = support * support;
+    cells.for_each_image(x, |j, x| {
+        let xij = x - positions[j];
         let r2 = xij.norm_squared();
-        let support = self.kernel.support();
-        if r2 >= support * support || r2 == 0.0 {
-            return None;
+        if r2 < s2 && r2 > 0.0 {
+            f(j, &xij, r2);
         }
+    });
+}
+
+impl<const D: usize> Model<'_, D> {
+    /// r and `grad_i W_ij` at `x_ij`, `r^2 = |x_ij|^2` inside the support.
+    #[inline(always)]
+    fn gradient(&self, xij: &Vector<D>, r2: Real) -> (Real, Vector<D>) {
         let r = r2.sqrt();
-        Some((r, r2, xij * (self.kernel.dw(r) / r)))
+        (r, xij * (self.kernel.dw(r) / r))
     }
 
     /// Velocity-gradient term `-(m_j/rho_j) v_ij (x) grad_i W_ij` of pair ij.
     #[inline(always)]
     fn velocity_gradient(i: &Side<D>, j: &Side<D>, grad: &Vector<D>) -> Matrix<D> {
-        -((i.v - j.v) * (j.mass / j.rho)) * grad.transpose()
+        -((i.v - j.v) * j.volume) * grad.transpose()
     }
 
     /// Adds the contribution of neighbour j at `x_ij = x_i - x_j` to i's sums.
     #[inline(always)]
-    fn interact(&self, xij: &Vector<D>, j: &Side<D>, sums: &mut Sums<'_, '_, D>) {
+    fn interact(
+        &self,
+        xij: &Vector<D>,
+        r2: Real,
+        j: &Side<D>,
+        art_j: Option<&Matrix<D>>,
+        sums: &mut Sums<'_, '_, D>,
+    ) {
         let i = &sums.me;
-        let Some((r, r2, grad)) = self.gradient(xij) else {
-            return;
-        };
+        let (r, grad) = self.gradient(xij, r2);
         let vij = i.v - j.v;
-        sums.drho += j.mass * vij.dot(&grad);
+        let mass = j.rho * j.volume;
+        sums.drho += mass * vij.dot(&grad);
         sums.grad_v += Self::velocity_gradient(i, j, &grad);
-        let mut bracket = (i.sigma + j.sigma) / (i.rho * j.rho);
+        sums.volume_gradient += grad * j.volume;
+        sums.stress_force += j.stress_volume * grad;
         let vx = vij.dot(xij);
         if vx < 0.0 {
             let h = self.kernel.h();
-            let mu = h * vx / (r2 + 0.01 * h * h);
-            let alpha = 0.5 * (i.alpha + j.alpha);
-            let pi = -alpha * 0.5 * (i.sound_speed + j.sound_speed) * mu / (0.5 * (i.rho + j.rho));
-            for d in 0..D {
-                bracket[(d, d)] -= pi;
-            }
+            // Pi_ij = -alpha c_ij mu_ij / rho_ij, mu_ij = h v_ij.x_ij/(r^2 + 0.01 h^2),
+            // with the means alpha, c, rho of the pair (one division).
+            let (mi, mj) = (
+                &self.materials[i.material as usize],
+                &self.materials[j.material as usize],
+            );
+            let pi = -(mi.viscosity_alpha + mj.viscosity_alpha)
+                * (mi.sound_speed + mj.sound_speed)
+                * h
+                * vx
+                / (2.0 * (r2 + 0.01 * h * h) * (i.rho + j.rho));
+            sums.acc -= grad * (mass * pi);
         }
-        if i.stretched || j.stretched {
+        if sums.my_art.is_some() || art_j.is_some() {
+            let zero = Matrix::<D>::zeros();
+            let art = sums.my_art.unwrap_or(&zero) + art_j.unwrap_or(&zero);
             let f = self.kernel.w(r) * self.inv_w_dx;
-            bracket += (i.art + j.art) * f.powf(self.artificial_stress.n);
+            sums.acc += art * grad * (mass * f.powf(self.artificial_stress.n));
         }
-        sums.acc += bracket * grad * j.mass;
     }
 
     /// Adds the mu(I) viscous stress (PHYSICS.md section 7) to the stress the
@@ -294,8 +384,13 @@ impl<const D: usize> Model<'_, D> {
         sides: &mut [Side<D>],
         viscous: &mut Vec<(Matrix<D>, Real)>,
     ) -> Real {
-        let soil = around.soil;
-        let shared = &*sides;
+        let (soil, state) = (around.soil, around.state);
+        let gathered = Gathered {
+            sides: &*sides,
+            arts: &[],
+            support: self.kernel.support(),
+        };
+        let shared = gathered.sides;
         (0..soil.len())
             .into_par_iter()
             .map(|i| {
@@ -307,16 +402,43 @@ impl<const D: usize> Model<'_, D> {
                     me: shared[i],
                     grad_v: Matrix::<D>::zeros(),
                 };
-                around.for_each(i, shared, &mut sum);
-                let (stress, eta) = rheology.viscous_stress(&soil.sigma[i], &embed(&sum.grad_v));
-                (in_plane::<D>(&stress), eta / soil.rho[i])
+                around.for_each(i, &gathered, &mut sum);
+                let (stress, eta) =
+                    rheology.viscous_stress(&state.sigma[i].tensor(), &embed(&sum.grad_v));
+                (in_plane::<D>(&stress), eta / state.rho[i])
             })
             .collect_into_vec(viscous);
         sides
             .par_iter_mut()
             .zip(viscous.par_iter())
-            .for_each(|(side, v)| side.sigma += v.0);
+            .for_each(|(side, v)| side.stress_volume += v.0 * side.volume);
         viscous.par_iter().map(|v| v.1).reduce(|| 0.0, Real::max)
+    }
+
+    /// Decomposes the stress of the particles the pre-pass marked
+    /// `MAYBE_ART` (in parallel, into `scratch.arts`, reusing its buffers)
+    /// and points each that has artificial stress at its `R`: only those
+    /// particles store one.
+    fn gather_artificial_stress(&self, soil: &State<D>, scratch: &mut Scratch<D>) {
+        scratch.stretched.clear();
+        scratch
+            .stretched
+            .extend((0..soil.len() as u32).filter(|&j| scratch.sides[j as usize].art == MAYBE_ART));
+        let eps = self.artificial_stress.epsilon;
+        scratch
+            .stretched
+            .par_iter()
+            .map(|&j| {
+                artificial_stress::<D>(&soil.sigma[j as usize].tensor(), soil.rho[j as usize], eps)
+            })
+            .collect_into_vec(&mut scratch.arts);
+        for (k, &j) in scratch.stretched.iter().enumerate() {
+            scratch.sides[j as usize].art = if scratch.arts[k] == Matrix::<D>::zeros() {
+                NO_ART
+            } else {
+                k as u32
+            };
+        }
     }
 
     /// Computes every soil particle's rates at the current state. The cell
@@ -327,48 +449,59 @@ impl<const D: usize> Model<'_, D> {
         scratch: &mut Scratch<D>,
         out: &mut [Rate<D>],
     ) {
-        let soil = around.soil;
-        // Per-particle pre-pass: what neighbours read, contiguous, with the
-        // artificial stress decomposed once per particle.
+        let (soil, state) = (around.soil, around.state);
+        // Per-particle pre-pass: what neighbours read, contiguous.
         let eps = self.artificial_stress.epsilon;
         (0..soil.len())
             .into_par_iter()
             .map(|j| {
-                let m = &self.materials[soil.material[j] as usize];
-                let art = artificial_stress::<D>(&soil.sigma[j], soil.rho[j], eps);
+                let sigma = in_plane::<D>(&state.sigma[j].tensor());
+                let volume = soil.mass[j] / state.rho[j];
                 Side {
-                    v: soil.v[j],
-                    rho: soil.rho[j],
-                    mass: soil.mass[j],
-                    sigma: in_plane::<D>(&soil.sigma[j]),
-                    art,
-                    sound_speed: m.sound_speed,
-                    alpha: m.viscosity_alpha,
-                    stretched: art != Matrix::<D>::zeros(),
+                    v: state.v[j],
+                    rho: state.rho[j],
+                    volume,
+                    stress_volume: sigma * volume,
+                    material: soil.material[j],
+                    art: if eps == 0.0 || compressed(&sigma) {
+                        NO_ART
+                    } else {
+                        MAYBE_ART
+                    },
                 }
             })
             .collect_into_vec(&mut scratch.sides);
+        self.gather_artificial_stress(state, scratch);
         scratch.max_kinematic_viscosity = if self.materials.iter().any(|m| m.mu_i.is_some()) {
             self.add_viscous_stress(around, &mut scratch.sides, &mut scratch.viscous)
         } else {
             0.0
         };
-        let sides = &*scratch.sides;
+        let gathered = Gathered {
+            sides: &scratch.sides,
+            arts: &scratch.arts,
+            support: self.kernel.support(),
+        };
         out.par_iter_mut().enumerate().for_each(|(i, rate)| {
+            let me = gathered.sides[i];
             let mut sums = Sums {
                 model: self,
-                me: sides[i],
+                me,
+                my_art: gathered.arts.get(me.art as usize),
                 drho: 0.0,
-                acc: Vector::<D>::zeros(),
                 grad_v: Matrix::<D>::zeros(),
+                volume_gradient: Vector::<D>::zeros(),
+                stress_force: Vector::<D>::zeros(),
+                acc: Vector::<D>::zeros(),
             };
-            around.for_each(i, sides, &mut sums);
+            around.for_each(i, &gathered, &mut sums);
             let material = &self.materials[soil.material[i] as usize];
-            let (dsigma, dlambda) = material.stress_rate(&soil.sigma[i], &embed(&sums.grad_v));
+            let (dsigma, dlambda) =
+                material.stress_rate(&state.sigma[i].tensor(), &embed(&sums.grad_v));
             *rate = Rate {
                 drho: sums.drho,
-                acc: sums.acc + self.gravity,
-                dsigma,
+                acc: sums.acceleration() + self.gravity,
+                dsigma: Sym3::from(&dsigma),
                 dlambda,
             };
         });

@@ -5,7 +5,7 @@ use crate::case::{Case, geometry};
 use crate::kernel::Kernel;
 use crate::material::DruckerPrager;
 use crate::neighbours::CellList;
-use crate::particles::{Soil, Walls};
+use crate::particles::{Soil, State, Walls};
 use crate::physics::{Model, Rate, Scratch};
 use crate::space::{Real, Vector};
 
@@ -27,11 +27,21 @@ pub struct Simulation<const D: usize> {
     pub(crate) soil_cells: CellList<D>,
     pub(crate) wall_cells: CellList<D>,
     /// The state being computed (the half step, then the next step).
-    pub(crate) scratch: Soil<D>,
+    pub(crate) scratch: State<D>,
+    /// Scratch space of the reordering.
+    seen: Vec<bool>,
     pub(crate) rates: Vec<Rate<D>>,
     /// Scratch space of the pair sums.
     pub(crate) scratch_space: Scratch<D>,
+    /// Steps between reorderings of the soil by cell (None: never; for the
+    /// benchmark that measures what reordering buys).
+    pub reorder_interval: Option<u64>,
 }
+
+/// Steps between reorderings of the soil by cell: often enough that
+/// neighbours stay close in memory as the flow mixes, rarely enough that the
+/// copy costs nothing measurable (`talus bench`).
+const REORDER_INTERVAL: u64 = 10;
 
 impl<const D: usize> Simulation<D> {
     pub fn new(case: Case) -> Self {
@@ -51,20 +61,20 @@ impl<const D: usize> Simulation<D> {
                 None => grid,
             }
         };
-        let mut wall_cells = cells();
-        wall_cells.build(&walls.x);
         let fit = case.numerics.dp_fit.expect("resolved");
         let materials = vec![DruckerPrager::new(&case.material, fit)];
         let n = soil.len();
-        Self {
+        let mut sim = Self {
             soil_cells: cells(),
-            wall_cells,
-            scratch: soil.clone(),
+            wall_cells: cells(),
+            scratch: soil.state.clone(),
+            seen: Vec::new(),
             rates: vec![Rate::default(); n],
             scratch_space: Scratch::default(),
+            reorder_interval: Some(REORDER_INTERVAL),
             case,
             soil,
-            walls,
+            walls: Walls::default(),
             materials,
             kernel,
             time: 0.0,
@@ -73,7 +83,9 @@ impl<const D: usize> Simulation<D> {
             next_stage: 0,
             lo,
             hi,
-        }
+        };
+        sim.set_walls(walls);
+        sim
     }
 
     /// A simulation continued from a saved state: the case (with its stages
@@ -94,7 +106,7 @@ impl<const D: usize> Simulation<D> {
                 sim.soil.len()
             ));
         }
-        sim.scratch = soil.clone();
+        sim.scratch = soil.state.clone();
         sim.soil = soil;
         sim.time = time;
         sim.steps = steps;
@@ -102,10 +114,27 @@ impl<const D: usize> Simulation<D> {
         Ok(sim)
     }
 
-    /// Replaces the boundary particles (and their cell list).
+    /// Replaces the boundary particles (and their cell list), stored in cell
+    /// order so that a soil particle's boundary neighbours sit together.
     pub fn set_walls(&mut self, walls: Walls<D>) {
         self.wall_cells.build(&walls.x);
-        self.walls = walls;
+        self.walls = walls.permuted(self.wall_cells.order());
+        self.wall_cells.build(&self.walls.x);
+    }
+
+    /// Stores the soil in cell order when the step count is due: the pair loops then read neighbours from nearby
+    /// memory however far the flow has mixed (`talus bench` measures a
+    /// shuffled block 2.7x slower without it).
+    pub(crate) fn reorder_when_due(&mut self) {
+        if self
+            .reorder_interval
+            .is_none_or(|k| !self.steps.is_multiple_of(k))
+        {
+            return;
+        }
+        self.soil_cells.build(&self.soil.x);
+        // The scratch state is rewritten from the soil before it is read.
+        self.soil.permute(self.soil_cells.order(), &mut self.seen);
     }
 
     /// The physics of a case's current materials (an associated function, so

@@ -10,6 +10,7 @@
 //! simulation axes; in 2D index 2 is the out-of-plane (y) direction.
 
 use nalgebra::{Matrix3, SMatrix, SVector};
+use serde::{Deserialize, Serialize};
 
 /// The one floating-point type of the solver (f64 throughout: the elastic
 /// stress update integrates small increments over ~10^5 steps).
@@ -20,6 +21,65 @@ pub type Vector<const D: usize> = SVector<Real, D>;
 pub type Matrix<const D: usize> = SMatrix<Real, D, D>;
 /// A symmetric 3x3 tensor (stress, strain rate).
 pub type Tensor3 = Matrix3<Real>;
+
+/// A symmetric 3x3 tensor stored as its six independent components
+/// `xx, yy, zz, xy, xz, yz`: how particles store stress and its rate (48
+/// bytes where a `Tensor3` takes 72), converted to `Tensor3` to compute.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Sym3(pub [Real; 6]);
+
+/// Component of `Sym3` holding entry (r, c).
+const SYM_INDEX: [[usize; 3]; 3] = [[0, 3, 4], [3, 1, 5], [4, 5, 2]];
+
+impl Sym3 {
+    /// The full tensor.
+    #[inline]
+    pub fn tensor(&self) -> Tensor3 {
+        Tensor3::from_fn(|r, c| self.0[SYM_INDEX[r][c]])
+    }
+
+    pub fn trace(&self) -> Real {
+        self.0[0] + self.0[1] + self.0[2]
+    }
+
+    /// `self + k b`.
+    #[inline]
+    pub fn add_scaled(&self, b: &Sym3, k: Real) -> Sym3 {
+        Sym3(std::array::from_fn(|n| self.0[n] + k * b.0[n]))
+    }
+
+    pub fn iter(&self) -> impl Iterator<Item = &Real> {
+        self.0.iter()
+    }
+}
+
+impl From<&Tensor3> for Sym3 {
+    /// The upper triangle of `t` (a symmetric tensor loses nothing).
+    #[inline]
+    fn from(t: &Tensor3) -> Self {
+        Sym3([
+            t[(0, 0)],
+            t[(1, 1)],
+            t[(2, 2)],
+            t[(0, 1)],
+            t[(0, 2)],
+            t[(1, 2)],
+        ])
+    }
+}
+
+impl From<Tensor3> for Sym3 {
+    fn from(t: Tensor3) -> Self {
+        Sym3::from(&t)
+    }
+}
+
+impl std::ops::Index<(usize, usize)> for Sym3 {
+    type Output = Real;
+    fn index(&self, (r, c): (usize, usize)) -> &Real {
+        &self.0[SYM_INDEX[r][c]]
+    }
+}
 
 /// Embeds a D x D tensor in the top-left block of a 3x3 tensor (zero elsewhere):
 /// a plane-strain velocity gradient has no out-of-plane components.

@@ -446,10 +446,17 @@ fn quick_bench_writes_its_rows() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("pairs/s"));
     let rows: serde_json::Value = serde_json::from_str(&read(&json)).unwrap();
     let rows = rows.as_array().unwrap();
-    assert_eq!(rows.len(), 4);
+    // Three cases (2D, 3D, 3D on a terrain) on 1 and 2 threads.
+    assert_eq!(rows.len(), 6);
     for r in rows {
         assert!(r["particle_steps_per_s"].as_f64().unwrap() > 0.0);
         assert!(r["mean_neighbours"].as_f64().unwrap() > 10.0);
         assert!(r["peak_rss_bytes"].as_u64().unwrap() > 0);
+        assert!(r["wall_s_per_simulated_s"].as_f64().unwrap() > 0.0);
     }
+    let terrain = rows
+        .iter()
+        .find(|r| r["case"] == "yigong 70k/200k")
+        .unwrap();
+    assert!(terrain["boundary"].as_u64().unwrap() > 2 * terrain["moving"].as_u64().unwrap());
 }

@@ -52,7 +52,8 @@ fn elastic_wave_travels_at_the_p_wave_speed() {
             nu / (1.0 - nu) * szz,
             szz,
             nu / (1.0 - nu) * szz,
-        ));
+        ))
+        .into();
     }
     // Centroid of the pulse's momentum over the central strip.
     let peak = |sim: &Simulation<2>| -> Real {
@@ -224,6 +225,52 @@ fn results_do_not_depend_on_thread_count() {
     );
 }
 
+/// The order the particles are stored in (the reordering by cell, a random
+/// start) changes only the order of the terms of each sum, so the state only
+/// by round-off: after 300 steps of a collapsing column (some particles in
+/// tension, so the artificial stress takes part) each particle, found by its
+/// id, is within 1e-4 dx of where the unreordered run puts it. (Measured:
+/// bit-identical positions for 20 steps, then up to 2.6e-5 dx by step 300, as
+/// round-off tips particles at the yield or tension cut-off either way; a
+/// wrong permutation would be off by a spacing at once.)
+#[test]
+fn particle_order_changes_only_round_off() {
+    let run = |reorder: Option<u64>, shuffle: bool| {
+        let mut sim = Simulation::<2>::new(common::bui2008(&["resolution.dx=0.01"]));
+        sim.reorder_interval = reorder;
+        if shuffle {
+            let n = sim.soil.len() as u32;
+            // A fixed permutation that scatters neighbours: k -> 37 k mod n.
+            assert!(!n.is_multiple_of(37));
+            let order: Vec<u32> = (0..n).map(|k| (37 * k as u64 % n as u64) as u32).collect();
+            sim.soil.permute(&order, &mut Vec::new());
+        }
+        let mut tension = false;
+        for _ in 0..300 {
+            sim.step().unwrap();
+            tension |= sim.soil.sigma.iter().any(|s| s.trace() > 0.0);
+        }
+        assert!(tension, "some particle in tension");
+        let at = sim.soil.by_id();
+        at.iter()
+            .map(|&k| sim.soil.x[k as usize])
+            .collect::<Vec<_>>()
+    };
+    let plain = run(None, false);
+    for (label, x) in [
+        ("reordered every step", run(Some(1), false)),
+        ("shuffled, reordered every 10 steps", run(Some(10), true)),
+        ("shuffled, never reordered", run(None, true)),
+    ] {
+        let worst = plain
+            .iter()
+            .zip(&x)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, Real::max);
+        assert!(worst < 1e-4 * 0.01, "{label}: a particle moved {worst:e} m");
+    }
+}
+
 /// A non-finite state stops the step with a diagnosis and keeps the last good state.
 #[test]
 fn divergence_is_reported_and_the_last_state_kept() {
@@ -334,7 +381,7 @@ fn time_integration_converges_at_second_order() {
         );
         let mut sim = Simulation::<2>::new(case);
         run_to(&mut sim, 0.004);
-        sim.soil.x
+        sim.soil.state.x
     };
     let reference = positions(0.025);
     let error = |cfl: Real| -> Real {

@@ -1,7 +1,7 @@
 //! Checkpoints: everything a run needs to continue bit-identically (the
 //! resolved case with its stages applied so far, the soil state, the clock,
 //! and the output bookkeeping), as `checkpoint.bin` in the run folder:
-//! the magic `TALUSCK2`, one byte for the dimension, then the state encoded
+//! the magic `TALUSCK3`, one byte for the dimension, then the state encoded
 //! by postcard (serde). Written atomically.
 
 use super::atomic_write;
@@ -13,7 +13,7 @@ use crate::space::Real;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-const MAGIC: &[u8; 8] = b"TALUSCK2";
+const MAGIC: &[u8; 8] = b"TALUSCK3";
 pub const FILE: &str = "checkpoint.bin";
 
 #[derive(Serialize, Deserialize)]

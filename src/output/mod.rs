@@ -75,16 +75,20 @@ pub fn rows<'a, const D: usize>(
     walls: &'a Walls<D>,
     wall_density: Real,
 ) -> impl Iterator<Item = Row> + 'a {
-    let s = (0..soil.len()).map(move |i| Row {
-        x: xyz(&soil.x[i]),
-        v: xyz(&soil.v[i]),
-        rho: soil.rho[i],
-        p: -soil.sigma[i].trace() / 3.0,
-        s: stress6::<D>(&soil.sigma[i]),
-        adps: soil.adps[i],
-        material: soil.material[i],
-        soil: true,
-    });
+    let s = soil
+        .by_id()
+        .into_iter()
+        .map(move |i| i as usize)
+        .map(move |i| Row {
+            x: xyz(&soil.x[i]),
+            v: xyz(&soil.v[i]),
+            rho: soil.rho[i],
+            p: -soil.sigma[i].trace() / 3.0,
+            s: stress6::<D>(&soil.sigma[i].tensor()),
+            adps: soil.adps[i],
+            material: soil.material[i],
+            soil: true,
+        });
     let w = walls.x.iter().map(move |x| Row {
         x: xyz(x),
         v: [0.0; 3],
