@@ -41,6 +41,9 @@ pub struct CellList<const D: usize> {
     /// Particle indices ordered by cell (stable: by index within a cell).
     sorted: Vec<u32>,
     cell_of: Vec<u32>,
+    /// One bit per cell of the occupied block: a particle lies within
+    /// REACH cells (set by `mark_reach`, cleared by `build`).
+    reach: Vec<u64>,
 }
 
 impl<const D: usize> CellList<D> {
@@ -61,6 +64,7 @@ impl<const D: usize> CellList<D> {
             cell_start: vec![0],
             sorted: Vec::new(),
             cell_of: Vec::new(),
+            reach: Vec::new(),
         }
     }
 
@@ -102,6 +106,7 @@ impl<const D: usize> CellList<D> {
 
     /// Buckets `positions` by cell (counting sort over the occupied block).
     pub fn build(&mut self, positions: &[Vector<D>]) {
+        self.reach.clear();
         let n = positions.len();
         let mut lo = [usize::MAX; D];
         let mut hi = [0usize; D];
@@ -145,6 +150,86 @@ impl<const D: usize> CellList<D> {
             self.cell_start[c] = self.cell_start[c - 1];
         }
         self.cell_start[0] = 0;
+    }
+
+    /// Marks the cells within REACH cells of a particle, so that `reaches`
+    /// answers in one lookup whether a query can meet any (worth it for a
+    /// list built once, such as the boundary: most soil particles are far
+    /// from every wall, and their empty wall queries cost ~7 % of a step).
+    pub fn mark_reach(&mut self) {
+        let n_cells: usize = self.extent.iter().product();
+        self.reach = vec![0; n_cells.div_ceil(64)];
+        let wrap = self.periodic_x.then_some(self.dims[0]);
+        for cell in 0..n_cells {
+            if self.cell_start[cell] == self.cell_start[cell + 1] {
+                continue;
+            }
+            // The cell's coordinates within the block, then its neighbourhood.
+            let mut k = [0usize; D];
+            let mut rest = cell;
+            for (k, extent) in k.iter_mut().zip(&self.extent) {
+                *k = rest % extent;
+                rest /= extent;
+            }
+            let mut offset = [0usize; D];
+            loop {
+                let mut idx = 0;
+                let mut inside = true;
+                for a in (0..D).rev() {
+                    let o = k[a] + offset[a];
+                    let o = match (a, wrap) {
+                        (0, Some(n)) => (o + n - REACH) % n,
+                        _ if o < REACH || o - REACH >= self.extent[a] => {
+                            inside = false;
+                            0
+                        }
+                        _ => o - REACH,
+                    };
+                    idx = idx * self.extent[a] + o;
+                }
+                if inside {
+                    self.reach[idx / 64] |= 1 << (idx % 64);
+                }
+                let mut a = 0;
+                loop {
+                    if a == D {
+                        break;
+                    }
+                    offset[a] += 1;
+                    if offset[a] <= 2 * REACH {
+                        break;
+                    }
+                    offset[a] = 0;
+                    a += 1;
+                }
+                if a == D {
+                    break;
+                }
+            }
+        }
+    }
+
+    /// Whether a query at `x` can meet a particle: false only where
+    /// `mark_reach` found none within REACH cells.
+    #[inline]
+    pub fn reaches(&self, x: &Vector<D>) -> bool {
+        if self.reach.is_empty() {
+            return true;
+        }
+        let c = self.coords(x);
+        let mut inside = true;
+        for ((&c, &first), &extent) in c.iter().zip(&self.first).zip(&self.extent) {
+            let end = first + extent - 1;
+            if c + REACH < first || c > end + REACH {
+                return false; // too far from the block on this axis
+            }
+            inside &= c >= first && c <= end;
+        }
+        if !inside {
+            return true; // next to the block: `for_each_image` decides
+        }
+        let idx = self.linear(&c);
+        self.reach[idx / 64] & (1 << (idx % 64)) != 0
     }
 
     /// The particle indices of the last build, cell by cell (by index within
@@ -278,6 +363,41 @@ mod tests {
         cl.build(&[]);
         cl.for_each_candidate(&Vector::<2>::new(0.05, 0.05), |j| seen.push(j));
         assert_eq!(seen, vec![1]);
+    }
+
+    /// `reaches` is false only where a query's block of cells holds no
+    /// particle, and it is so inside the occupied block wherever that holds
+    /// (open and periodic grids; particles in two rows, as walls are).
+    #[test]
+    fn reaches_is_false_only_where_no_candidate_is() {
+        let pts: Vec<Vector<2>> = (0..40)
+            .map(|k| Vector::<2>::new(0.02 * k as Real, 0.05 + 0.3 * (k % 2) as Real))
+            .collect();
+        for periodic in [false, true] {
+            let mut cl = CellList::new(Vector::<2>::zeros(), Vector::<2>::new(1.0, 1.0), 0.1);
+            if periodic {
+                cl = cl.periodic_along_x(1.0, 0.1);
+            }
+            cl.build(&pts);
+            cl.mark_reach();
+            let (mut near, mut far) = (0, 0);
+            for i in 0..50 {
+                for j in 0..50 {
+                    let x = Vector::<2>::new(0.02 * i as Real + 0.01, 0.02 * j as Real + 0.01);
+                    let mut any = false;
+                    cl.for_each_candidate(&x, |_| any = true);
+                    // The occupied cells: x in [0, 0.8) (all of x if periodic), y in [0.05, 0.4).
+                    let in_block = (periodic || x[0] < 0.8) && x[1] >= 0.05 && x[1] < 0.4;
+                    if any || !in_block {
+                        assert!(cl.reaches(&x) || !any, "at {x:?}, periodic {periodic}");
+                    } else {
+                        assert!(!cl.reaches(&x), "at {x:?}, periodic {periodic}");
+                    }
+                    if !cl.reaches(&x) { far += 1 } else { near += 1 }
+                }
+            }
+            assert!(near > 100 && far > 100);
+        }
     }
 
     #[test]

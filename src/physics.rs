@@ -267,6 +267,9 @@ impl<const D: usize> Neighbourhood<'_, D> {
             let j = &sides[j];
             sum.add(xij, r2, j, arts.get(j.art as usize))
         });
+        if !self.wall_cells.reaches(&xi) {
+            return;
+        }
         let walls = self.walls;
         // The no-slip image is the same for every wall particle.
         let no_slip = me.image(WallCondition::NoSlip, &Vector::<D>::zeros(), walls.volume);

@@ -120,6 +120,7 @@ impl<const D: usize> Simulation<D> {
         self.wall_cells.build(&walls.x);
         self.walls = walls.permuted(self.wall_cells.order());
         self.wall_cells.build(&self.walls.x);
+        self.wall_cells.mark_reach();
     }
 
     /// Stores the soil in cell order when the step count is due: the pair loops then read neighbours from nearby
