@@ -4,8 +4,9 @@
 //! of half the search radius, so all neighbours of a particle lie in the
 //! `5^D` block of cells around its own: that block holds 40 % fewer
 //! candidates than the `3^D` block of cells of the full radius (in 3D,
-//! 216 against 373 cell volumes of dx^3 at h = 1.2 dx), and testing
-//! candidates is a third of the pair loop's time. Particles are bucketed by a counting sort
+//! 216 against 373 cell volumes of dx^3 at h = 1.2 dx); testing candidates
+//! is about 40 % of the pair loop's time in 3D, and the finer cells measured
+//! 13-17 % faster overall (`talus bench --quick`, back to back). Particles are bucketed by a counting sort
 //! (two passes, no allocation once the buffers have grown) over the block of
 //! cells they occupy. A particle outside the
 //! box is clamped into an edge cell: the pairs it then meets are farther than
