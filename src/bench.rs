@@ -16,11 +16,11 @@
 use crate::case::Case;
 use crate::simulation::Simulation;
 use crate::space::Real;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Row {
     pub case: String,
     pub dimension: usize,
@@ -32,7 +32,8 @@ pub struct Row {
     pub particle_steps_per_s: Real,
     pub pair_interactions_per_s: Real,
     pub ns_per_particle_step: Real,
-    /// Peak resident memory of the process during the case (Linux VmHWM, reset per case).
+    /// Peak resident memory of the process during the case (Linux VmHWM;
+    /// `talus bench` runs each job in a process of its own).
     pub peak_rss_bytes: u64,
     /// Peak resident memory over all (moving and boundary) particles.
     pub bytes_per_particle: Real,

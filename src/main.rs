@@ -1,5 +1,6 @@
 //! The `talus` command line: parse, call the library, report.
 
+use anyhow::Context;
 use clap::{Parser, Subcommand};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -57,6 +58,10 @@ enum Command {
         /// Thread counts to run each case with (default: 1 and all cores).
         #[arg(long, value_delimiter = ',')]
         threads: Vec<usize>,
+        /// Run only job N of the set and print its row as JSON (each job runs
+        /// in a process of its own, so that its peak memory is its own).
+        #[arg(long, hide = true)]
+        job: Option<usize>,
     },
     /// Run the laboratory validation suite and write report.md with its plots.
     Validate {
@@ -163,6 +168,7 @@ fn execute(command: Command) -> anyhow::Result<()> {
             quick,
             json,
             threads,
+            job,
         } => {
             let all = std::thread::available_parallelism().map_or(1, |n| n.get());
             let mut threads = if threads.is_empty() {
@@ -176,18 +182,43 @@ fn execute(command: Command) -> anyhow::Result<()> {
                 "--threads: expected numbers >= 1"
             );
             let jobs = talus::bench::jobs(quick, &threads);
-            let mut rows = Vec::new();
-            for job in &jobs {
+            if let Some(k) = job {
+                let job = jobs.get(k).context("--job: no such job")?;
+                println!("{}", serde_json::to_string(&talus::bench::run(job))?);
+                return Ok(());
+            }
+            let list = threads.iter().map(|t| t.to_string()).collect::<Vec<_>>();
+            let mut rows: Vec<talus::bench::Row> = Vec::new();
+            for (k, job) in jobs.iter().enumerate() {
                 if std::io::stderr().is_terminal() {
                     eprintln!(
                         "[{}/{}] {} on {} threads",
-                        rows.len() + 1,
+                        k + 1,
                         jobs.len(),
                         job.label,
                         job.threads
                     );
                 }
-                rows.push(talus::bench::run(job));
+                let mut child = std::process::Command::new(std::env::current_exe()?);
+                child.args([
+                    "bench",
+                    "--threads",
+                    &list.join(","),
+                    "--job",
+                    &k.to_string(),
+                ]);
+                if quick {
+                    child.arg("--quick");
+                }
+                let out = child.output().context("starting a benchmark process")?;
+                anyhow::ensure!(
+                    out.status.success(),
+                    "benchmark {} on {} threads failed: {}",
+                    job.label,
+                    job.threads,
+                    String::from_utf8_lossy(&out.stderr)
+                );
+                rows.push(serde_json::from_slice(&out.stdout)?);
             }
             print!("{}", talus::bench::format_table(&rows));
             if let Some(path) = json {
