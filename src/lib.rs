@@ -21,4 +21,5 @@ pub mod physics;
 pub mod run;
 pub mod simulation;
 pub mod space;
+pub mod terrain;
 pub mod validate;
