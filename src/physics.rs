@@ -15,7 +15,7 @@
 //! stress and artificial stress (`rho_j = rho_i`, `sigma_j = sigma_i`,
 //! `R_j = R_i`), its mass is `rho_i dx^D`, and its velocity is the mirror image
 //! of the soil's: `v_j = -v_i` (no slip). For free slip the whole state is
-//! mirrored across the wall (`Side::image`): only the normal velocity and the
+//! mirrored across the wall (`Side::mirror_image`): only the normal velocity and the
 //! wall shear stress change sign.
 
 use crate::kernel::Kernel;
@@ -106,33 +106,33 @@ const NO_ART: u32 = u32::MAX;
 /// `Side::art` of a particle the cheap test could not clear (pre-pass only).
 const MAYBE_ART: u32 = u32::MAX - 1;
 
+/// What a wall particle of volume `V_w` shows to a soil particle: the soil
+/// particle's density, and its velocity and stress extended across the wall.
+/// No slip: `v_j = -v_i`, `sigma_j = sigma_i`, `R_j = R_i`. Free slip: the
+/// mirror image under the reflection `M = I - 2 n n^T` of the wall normal,
+/// `v_j = M v_i`, `sigma_j = M sigma_i M`, `R_j = M R_i M`: the normal
+/// velocity reverses and so does the shear stress on the wall, which
+/// therefore exerts no tangential traction.
 impl<const D: usize> Side<D> {
-    /// What a wall particle of volume `volume` and normal `n` shows to this
-    /// soil particle: its density, and its velocity and stress extended across
-    /// the wall. No slip: `v_j = -v_i` and `sigma_j = sigma_i`. Free slip: the
-    /// mirror image under the reflection `M = I - 2 n n^T`, `v_j = M v_i`,
-    /// `sigma_j = M sigma_i M` (and `R_j = M R_i M`, `mirror`): the normal
-    /// velocity reverses and so does the shear stress on the wall, which
-    /// therefore exerts no tangential traction.
+    /// The no-slip image (the same for every wall particle).
     #[inline(always)]
-    fn image(&self, condition: WallCondition, n: &Vector<D>, volume: Real) -> Side<D> {
-        let stress_volume = self.stress_volume * (volume / self.volume);
-        match condition {
-            WallCondition::NoSlip => Side {
-                v: -self.v,
-                volume,
-                stress_volume,
-                ..*self
-            },
-            WallCondition::FreeSlip => {
-                let m = Matrix::<D>::identity() - n * n.transpose() * 2.0;
-                Side {
-                    v: m * self.v,
-                    volume,
-                    stress_volume: m * stress_volume * m,
-                    ..*self
-                }
-            }
+    fn no_slip_image(&self, wall_volume: Real) -> Side<D> {
+        Side {
+            v: -self.v,
+            volume: wall_volume,
+            stress_volume: self.stress_volume * (wall_volume / self.volume),
+            ..*self
+        }
+    }
+
+    /// The free-slip image under the reflection `m`.
+    #[inline(always)]
+    fn mirror_image(&self, m: &Matrix<D>, wall_volume: Real) -> Side<D> {
+        Side {
+            v: m * self.v,
+            volume: wall_volume,
+            stress_volume: m * self.stress_volume * m * (wall_volume / self.volume),
+            ..*self
         }
     }
 }
@@ -271,8 +271,7 @@ impl<const D: usize> Neighbourhood<'_, D> {
             return;
         }
         let walls = self.walls;
-        // The no-slip image is the same for every wall particle.
-        let no_slip = me.image(WallCondition::NoSlip, &Vector::<D>::zeros(), walls.volume);
+        let no_slip = me.no_slip_image(walls.volume);
         inside(
             self.wall_cells,
             &xi,
@@ -280,11 +279,11 @@ impl<const D: usize> Neighbourhood<'_, D> {
             support,
             |j, xij, r2| match walls.condition[j] {
                 WallCondition::NoSlip => sum.add(xij, r2, &no_slip, my_art),
-                c => {
+                WallCondition::FreeSlip => {
                     let n = &walls.normal[j];
                     let m = Matrix::<D>::identity() - n * n.transpose() * 2.0;
-                    let mirror = my_art.map(|r| m * r * m);
-                    sum.add(xij, r2, &me.image(c, n, walls.volume), mirror.as_ref())
+                    let art = my_art.map(|r| m * r * m);
+                    sum.add(xij, r2, &me.mirror_image(&m, walls.volume), art.as_ref())
                 }
             },
         );
