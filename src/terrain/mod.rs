@@ -1,5 +1,6 @@
-//! Real terrain: rasters (DEMs, release thickness) read from the formats GIS
-//! tools write. Building terrain particles and release masses from them is
-//! the next step (issue 4).
+//! Real terrain: rasters (DEMs, release thickness) read from and written to
+//! the formats GIS tools use. Building terrain particles and release masses
+//! from them is the next step (issue 4).
 
+pub mod geotiff;
 pub mod raster;

@@ -1,5 +1,6 @@
-//! Rasters on a regular north-up grid (DEMs, release thickness, hazard maps)
-//! and the ESRI ASCII grid format (`.asc`) they are read from and written to.
+//! Rasters on a regular north-up grid (DEMs, release thickness, hazard maps),
+//! read from and written to ESRI ASCII grids (`.asc`, here) and GeoTIFF
+//! (`.tif`, `.tiff`, `super::geotiff`), chosen by the file's extension.
 //!
 //! An ESRI ASCII grid is a header of `key value` lines (`ncols`, `nrows`,
 //! `xllcorner` or `xllcenter`, `yllcorner` or `yllcenter`, `cellsize`,
@@ -8,6 +9,7 @@
 //! dozen lines of parsing; no crate needed, see CRATES.md) so that every
 //! problem is reported with the file and what was expected.
 
+use super::geotiff::{self, GeoKeys};
 use crate::output::atomic_write;
 use crate::space::Real;
 use std::fmt::Write as _;
@@ -26,6 +28,8 @@ pub struct Raster {
     pub values: Vec<Real>,
     /// The value that marks no data in the file (written back the same way).
     pub nodata: Real,
+    /// A GeoTIFF's coordinate reference system, written back with the raster.
+    pub geokeys: Option<GeoKeys>,
 }
 
 /// What went wrong reading a raster, with the file it came from.
@@ -60,6 +64,30 @@ impl Raster {
             && close(self.cell, other.cell)
     }
 
+    /// Reads a raster, by its extension: `.asc` or `.tif`/`.tiff`.
+    pub fn read(path: &Path) -> Result<Raster, RasterError> {
+        match Format::of(path) {
+            Some(Format::Ascii) => Self::read_ascii(path),
+            Some(Format::GeoTiff) => geotiff::read(path),
+            None => Err(RasterError {
+                path: path.to_path_buf(),
+                problem: UNKNOWN_FORMAT.into(),
+            }),
+        }
+    }
+
+    /// Writes the raster in the format its extension names (atomically).
+    pub fn write(&self, path: &Path) -> std::io::Result<()> {
+        match Format::of(path) {
+            Some(Format::Ascii) => self.write_ascii(path),
+            Some(Format::GeoTiff) => geotiff::write(self, path),
+            None => Err(std::io::Error::other(format!(
+                "{}: {UNKNOWN_FORMAT}",
+                path.display()
+            ))),
+        }
+    }
+
     /// Reads an ESRI ASCII grid.
     pub fn read_ascii(path: &Path) -> Result<Raster, RasterError> {
         let fail = |problem: String| RasterError {
@@ -87,6 +115,26 @@ impl Raster {
             text.push('\n');
         }
         atomic_write(path, |w| w.write_all(text.as_bytes()))
+    }
+}
+
+const UNKNOWN_FORMAT: &str =
+    "unknown raster format; expected an ESRI ASCII grid (.asc) or a GeoTIFF (.tif, .tiff)";
+
+/// The raster formats, by file extension.
+enum Format {
+    Ascii,
+    GeoTiff,
+}
+
+impl Format {
+    fn of(path: &Path) -> Option<Format> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        match ext.as_str() {
+            "asc" => Some(Format::Ascii),
+            "tif" | "tiff" => Some(Format::GeoTiff),
+            _ => None,
+        }
     }
 }
 
@@ -200,6 +248,7 @@ fn parse_ascii(text: &str) -> Result<Raster, String> {
         cell,
         values,
         nodata,
+        geokeys: None,
     })
 }
 
@@ -223,18 +272,26 @@ mod tests {
         assert_eq!(r.centre(1, 2), (14.0, 21.0));
     }
 
+    /// Both formats, chosen by the extension, give back what was written.
     #[test]
     fn writes_what_it_reads() {
         let r = parse_ascii(SMALL).unwrap();
         let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("r.asc");
-        r.write_ascii(&path).unwrap();
-        let back = Raster::read_ascii(&path).unwrap();
-        assert!(back.same_grid(&r));
-        assert_eq!(back.nodata, r.nodata);
-        for (a, b) in back.values.iter().zip(&r.values) {
-            assert!(a == b || (a.is_nan() && b.is_nan()));
+        for name in ["r.asc", "r.tif", "r.TIFF"] {
+            let path = dir.path().join(name);
+            r.write(&path).unwrap();
+            let back = Raster::read(&path).unwrap();
+            assert!(back.same_grid(&r), "{name}");
+            assert_eq!(back.nodata, r.nodata);
+            for (a, b) in back.values.iter().zip(&r.values) {
+                assert!(a == b || (a.is_nan() && b.is_nan()));
+            }
         }
+        let e = Raster::read(&dir.path().join("r.png"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.ends_with("r.png: unknown raster format; expected an ESRI ASCII grid (.asc) or a GeoTIFF (.tif, .tiff)"), "{e}");
+        assert!(r.write(&dir.path().join("r.txt")).is_err());
     }
 
     #[test]
