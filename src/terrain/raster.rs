@@ -54,6 +54,28 @@ impl Raster {
         )
     }
 
+    /// The value at map point `(x, y)`, bilinear between the four nearest
+    /// cell centres (a cell's value belongs to its centre, as GIS tools
+    /// sample); the nearest centre's along an edge half a cell wide; None
+    /// outside the grid or where a cell it needs has no data.
+    pub fn sample(&self, x: Real, y: Real) -> Option<Real> {
+        // Position in cell-centre units: column c, row counted from the bottom.
+        let c = (x - self.x0) / self.cell - 0.5;
+        let b = (y - self.y0) / self.cell - 0.5;
+        let (last_c, last_b) = ((self.ncols - 1) as Real, (self.nrows - 1) as Real);
+        if !(c >= -0.5 && c <= last_c + 0.5 && b >= -0.5 && b <= last_b + 0.5) {
+            return None;
+        }
+        let (c, b) = (c.clamp(0.0, last_c), b.clamp(0.0, last_b));
+        let (c0, b0) = (c.floor() as usize, b.floor() as usize);
+        let (c1, b1) = ((c0 + 1).min(self.ncols - 1), (b0 + 1).min(self.nrows - 1));
+        let (fc, fb) = (c - c0 as Real, b - b0 as Real);
+        let at = |col: usize, from_bottom: usize| self.get(self.nrows - 1 - from_bottom, col);
+        let v = (1.0 - fb) * ((1.0 - fc) * at(c0, b0) + fc * at(c1, b0))
+            + fb * ((1.0 - fc) * at(c0, b1) + fc * at(c1, b1));
+        v.is_finite().then_some(v)
+    }
+
     /// Whether `other` covers the same cells (same size, origin and spacing).
     pub fn same_grid(&self, other: &Raster) -> bool {
         let close = |a: Real, b: Real| (a - b).abs() <= 1e-9 * self.cell;
@@ -270,6 +292,48 @@ mod tests {
         // The top row is the north: row 0's centre is the higher y.
         assert_eq!(r.centre(0, 0), (10.0, 23.0));
         assert_eq!(r.centre(1, 2), (14.0, 21.0));
+    }
+
+    /// Sampling is exact at cell centres, bilinear between them (exact for a
+    /// plane), flat over the outer half cell, and None outside the grid or
+    /// next to no data.
+    #[test]
+    fn samples_bilinearly_between_cell_centres() {
+        // z = 2 x + 3 y on a 4 x 3 grid of 10 m cells from (100, 200).
+        let (ncols, nrows, cell) = (4, 3, 10.0);
+        let mut r = Raster {
+            ncols,
+            nrows,
+            x0: 100.0,
+            y0: 200.0,
+            cell,
+            values: vec![0.0; ncols * nrows],
+            nodata: -9999.0,
+            geokeys: None,
+        };
+        let plane = |x: Real, y: Real| 2.0 * x + 3.0 * y;
+        for row in 0..nrows {
+            for col in 0..ncols {
+                let (x, y) = r.centre(row, col);
+                r.values[row * ncols + col] = plane(x, y);
+            }
+        }
+        for (x, y) in [
+            (105.0, 205.0),
+            (112.5, 221.0),
+            (134.9, 224.99),
+            (120.0, 210.0),
+        ] {
+            let v = r.sample(x, y).unwrap();
+            assert!((v - plane(x, y)).abs() < 1e-9, "({x}, {y}): {v}");
+        }
+        // The outer half cell takes the edge centres' values.
+        assert!((r.sample(101.0, 215.0).unwrap() - plane(105.0, 215.0)).abs() < 1e-9);
+        assert_eq!(r.sample(99.0, 215.0), None);
+        assert_eq!(r.sample(120.0, 230.5), None);
+        r.values[5] = Real::NAN; // row 1, column 1: centre (115, 215)
+        assert_eq!(r.sample(112.0, 212.0), None);
+        assert!(r.sample(132.0, 228.0).is_some());
     }
 
     /// Both formats, chosen by the extension, give back what was written.
