@@ -123,9 +123,9 @@ impl<const D: usize> Simulation<D> {
         self.wall_cells.mark_reach();
     }
 
-    /// Stores the soil in cell order when the step count is due: the pair loops then read neighbours from nearby
-    /// memory however far the flow has mixed (`talus bench` measures a
-    /// shuffled block 2.6x slower without it).
+    /// Stores the soil in cell order when the step count is due: the pair
+    /// loops then read neighbours from nearby memory however far the flow has
+    /// mixed (`talus bench` measures a shuffled block 2.6x slower without it).
     pub(crate) fn reorder_when_due(&mut self) {
         if self
             .reorder_interval
