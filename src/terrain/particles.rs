@@ -1,0 +1,249 @@
+//! Terrain boundary particles below a surface (a DEM in 3D, a profile in
+//! 2D), one source for both dimensions.
+//!
+//! The particles are the points of the case's lattice (spacing dx, cell
+//! centres) in each column under the surface, down to a depth that fills the
+//! kernel support measured along the surface normal: `layers dx / cos(theta)`
+//! vertically, theta the local slope. Every particle then stands for the
+//! same volume dx^D (what the boundary treatment assumes), the layer is as
+//! thick across a steep slope as across a flat one, and the surface is
+//! resolved to a spacing (a staircase of steps dx high at most, smoothed by
+//! the kernel). Each particle's normal is the surface normal above it.
+
+use super::raster::Raster;
+use crate::particles::Walls;
+use crate::physics::WallCondition;
+use crate::space::{Real, Vector};
+
+/// The surface: height and unit upward normal at a plan position (the last
+/// component of the argument is ignored), or None where there is no terrain.
+pub trait Surface<const D: usize> {
+    fn at(&self, plan: &Vector<D>) -> Option<(Real, Vector<D>)>;
+}
+
+/// A DEM in map coordinates (x east, y north, z up): the bilinear height and
+/// the normal of the central-difference gradient over one cell.
+impl Surface<3> for Raster {
+    fn at(&self, plan: &Vector<3>) -> Option<(Real, Vector<3>)> {
+        let (x, y) = (plan[0], plan[1]);
+        let z = self.sample(x, y)?;
+        let h = 0.5 * self.cell;
+        let slope = |a: Option<Real>, b: Option<Real>, span: Real| match (a, b) {
+            (Some(a), Some(b)) => (b - a) / span,
+            (None, Some(b)) => (b - z) / (0.5 * span),
+            (Some(a), None) => (z - a) / (0.5 * span),
+            (None, None) => 0.0,
+        };
+        let gx = slope(self.sample(x - h, y), self.sample(x + h, y), 2.0 * h);
+        let gy = slope(self.sample(x, y - h), self.sample(x, y + h), 2.0 * h);
+        Some((z, Vector::<3>::new(-gx, -gy, 1.0).normalize()))
+    }
+}
+
+/// Boundary particles under `surface` over the plan box `[lo, hi]` (axes
+/// before the last; the last components are ignored), `layers` deep.
+pub fn below<const D: usize>(
+    surface: &impl Surface<D>,
+    lo: &Vector<D>,
+    hi: &Vector<D>,
+    dx: Real,
+    layers: usize,
+    condition: WallCondition,
+) -> Walls<D> {
+    let mut walls = Walls {
+        volume: dx.powi(D as i32),
+        ..Default::default()
+    };
+    let up = D - 1;
+    let counts: Vec<usize> = (0..up)
+        .map(|a| ((hi[a] - lo[a]) / dx).floor().max(0.0) as usize)
+        .collect();
+    let mut k = vec![0usize; up];
+    if counts.contains(&0) {
+        return walls;
+    }
+    loop {
+        let mut plan = Vector::<D>::zeros();
+        for a in 0..up {
+            plan[a] = lo[a] + (k[a] as Real + 0.5) * dx;
+        }
+        if let Some((height, normal)) = surface.at(&plan) {
+            let depth = layers as Real * dx / normal[up].max(1e-3);
+            // Lattice levels (j + 1/2) dx from the highest strictly under the
+            // surface down.
+            let mut level = (height / dx - 0.5).ceil() - 1.0;
+            while (level + 0.5) * dx > height - depth {
+                let mut x = plan;
+                x[up] = (level + 0.5) * dx;
+                walls.x.push(x);
+                walls.normal.push(normal);
+                walls.condition.push(condition);
+                level -= 1.0;
+            }
+        }
+        let mut a = 0;
+        loop {
+            if a == up {
+                return walls;
+            }
+            k[a] += 1;
+            if k[a] < counts[a] {
+                break;
+            }
+            k[a] = 0;
+            a += 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A plane `z = z0 + s . x` (s the slope along each plan axis).
+    struct Plane<const D: usize> {
+        z0: Real,
+        slope: Vector<D>,
+    }
+
+    impl<const D: usize> Surface<D> for Plane<D> {
+        fn at(&self, plan: &Vector<D>) -> Option<(Real, Vector<D>)> {
+            let mut n = -self.slope;
+            n[D - 1] = 1.0;
+            let mut p = *plan;
+            p[D - 1] = 0.0;
+            Some((self.z0 + self.slope.dot(&p), n.normalize()))
+        }
+    }
+
+    /// Every particle lies below the plane, within the layer measured along
+    /// the normal (plus the staircase's one spacing), on the lattice; each
+    /// column is filled without a gap, and the normal is the plane's.
+    fn check<const D: usize>(slope: Vector<D>) {
+        let (dx, layers) = (0.1, 3);
+        let plane = Plane { z0: 1.23, slope };
+        let lo = Vector::<D>::zeros();
+        let hi = Vector::<D>::repeat(2.0);
+        let walls = below(&plane, &lo, &hi, dx, layers, WallCondition::NoSlip);
+        let (_, normal) = plane.at(&lo).unwrap();
+        let columns = 20usize.pow(D as u32 - 1);
+        let cos = normal[D - 1];
+        let per_column = walls.len() as Real / columns as Real;
+        // Vertical depth layers dx / cos holds that many lattice levels, give or take one.
+        assert!(
+            (per_column - layers as Real / cos).abs() <= 1.0,
+            "{per_column}"
+        );
+        for (x, n) in walls.x.iter().zip(&walls.normal) {
+            let (h, _) = plane.at(x).unwrap();
+            let depth_along_normal = (h - x[D - 1]) * cos;
+            assert!(x[D - 1] < h, "{x:?} not under the surface {h}");
+            assert!(
+                depth_along_normal <= layers as Real * dx + 1e-9,
+                "{x:?} too deep"
+            );
+            let level = x[D - 1] / dx - 0.5;
+            assert!(
+                (level - level.round()).abs() < 1e-9,
+                "{x:?} off the lattice"
+            );
+            assert_eq!(n, &normal);
+        }
+        // The normal layer is filled: every lattice point within layers dx
+        // - dx of the surface, along the normal, is there.
+        let inside = |x: &Vector<D>| {
+            let (h, _) = plane.at(x).unwrap();
+            x[D - 1] < h - 1e-9 && (h - x[D - 1]) * cos <= (layers as Real - 1.0) * dx
+        };
+        let first_column: Vec<&Vector<D>> = walls
+            .x
+            .iter()
+            .filter(|x| (0..D - 1).all(|a| (x[a] - 0.5 * dx).abs() < 1e-9))
+            .collect();
+        let (h, _) = plane.at(first_column[0]).unwrap();
+        let mut probe = *first_column[0];
+        for level in 0..((h / dx) as usize + 1) {
+            probe[D - 1] = (level as Real + 0.5) * dx;
+            if inside(&probe) {
+                assert!(
+                    first_column
+                        .iter()
+                        .any(|x| (x[D - 1] - probe[D - 1]).abs() < 1e-9)
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn fills_the_support_under_flat_and_sloping_ground() {
+        check(Vector::<2>::zeros());
+        check(Vector::<2>::new(0.7, 0.0));
+        check(Vector::<3>::zeros());
+        check(Vector::<3>::new(0.5, -0.9, 0.0));
+    }
+
+    /// A DEM of a plane gives the plane's heights and normal.
+    #[test]
+    fn a_dem_is_a_surface() {
+        let (ncols, nrows) = (6, 5);
+        let mut dem = Raster {
+            ncols,
+            nrows,
+            x0: 1000.0,
+            y0: 2000.0,
+            cell: 20.0,
+            values: vec![0.0; ncols * nrows],
+            nodata: -9999.0,
+            geokeys: None,
+        };
+        let plane = |x: Real, y: Real| 500.0 + 0.3 * (x - 1000.0) - 0.6 * (y - 2000.0);
+        for row in 0..nrows {
+            for col in 0..ncols {
+                let (x, y) = dem.centre(row, col);
+                dem.values[row * ncols + col] = plane(x, y);
+            }
+        }
+        let expected = Vector::<3>::new(-0.3, 0.6, 1.0).normalize();
+        // Points a cell inside the edge (the outer half cell samples flat).
+        for (x, y) in [(1045.0, 2033.0), (1031.0, 2069.0), (1089.0, 2021.0)] {
+            let (z, n) = dem.at(&Vector::<3>::new(x, y, 0.0)).unwrap();
+            assert!((z - plane(x, y)).abs() < 1e-9);
+            assert!((n - expected).norm() < 1e-9, "{n:?} at ({x}, {y})");
+        }
+        assert!(dem.at(&Vector::<3>::new(990.0, 2033.0, 0.0)).is_none());
+        let walls = below(
+            &dem,
+            &Vector::<3>::new(1000.0, 2000.0, 0.0),
+            &Vector::<3>::new(1120.0, 2100.0, 0.0),
+            10.0,
+            3,
+            WallCondition::NoSlip,
+        );
+        assert!(!walls.is_empty());
+        assert!(
+            walls
+                .x
+                .iter()
+                .all(|x| x[2] < dem.sample(x[0], x[1]).unwrap())
+        );
+    }
+
+    #[test]
+    fn no_terrain_no_particles() {
+        struct Nowhere;
+        impl Surface<3> for Nowhere {
+            fn at(&self, _: &Vector<3>) -> Option<(Real, Vector<3>)> {
+                None
+            }
+        }
+        let walls = below(
+            &Nowhere,
+            &Vector::<3>::zeros(),
+            &Vector::<3>::repeat(1.0),
+            0.1,
+            3,
+            WallCondition::NoSlip,
+        );
+        assert!(walls.is_empty());
+    }
+}
