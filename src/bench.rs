@@ -80,7 +80,7 @@ poisson_ratio = 0.3
 friction_angle = 30.0
 viscosity_alpha = 0.1";
 
-/// The Yigong avalanche's material (Huang et al.: phi 7.4 deg, c 38.1 kPa;
+/// The Yigong avalanche's material (the paper, section 4: phi 7.4 deg, c 38.1 kPa;
 /// density and E are not in the paper: 2000 kg/m^3 and 50 MPa, a debris
 /// stiffness at field scale, sound speed 183 m/s).
 const YIGONG: &str = "density = 2000.0
