@@ -15,10 +15,11 @@
 //! viscous limit of mu(I)), from the rates at the start of the step, and
 //! never steps past a stage time or an output time.
 
+use crate::boundary::FrictionLaw;
 use crate::particles::{Soil, State};
 use crate::physics::{Neighbourhood, Rate};
 use crate::simulation::Simulation;
-use crate::space::{Real, Sym3};
+use crate::space::{Real, Sym3, Vector};
 use rayon::prelude::*;
 
 /// Why a run stopped early.
@@ -46,6 +47,7 @@ impl<const D: usize> Simulation<D> {
             &around,
             &mut self.scratch_space,
             &mut self.rates,
+            &mut self.pushes,
         );
     }
 
@@ -54,7 +56,11 @@ impl<const D: usize> Simulation<D> {
         advance(
             &self.soil,
             &mut self.scratch,
-            &self.rates,
+            Rates {
+                rates: &self.rates,
+                pushes: &self.pushes,
+                friction: self.case.boundary.friction,
+            },
             &self.materials,
             dt,
             substep,
@@ -174,12 +180,21 @@ enum Substep {
     Full,
 }
 
+/// The rates of an evaluation: every particle's, and the friction walls'
+/// pushes with their law (empty without friction walls).
+struct Rates<'a, const D: usize> {
+    rates: &'a [Rate<D>],
+    pushes: &'a [Vector<D>],
+    friction: Option<FrictionLaw>,
+}
+
 /// `out = from + dt * rates` for every advanced field (positions wrapped
-/// into `[0, period)` along a periodic x).
+/// into `[0, period)` along a periodic x), the velocity with basal friction
+/// applied (`boundary`) before it moves the particle.
 fn advance<const D: usize>(
     from: &Soil<D>,
     out: &mut State<D>,
-    rates: &[Rate<D>],
+    rates: Rates<'_, D>,
     materials: &[crate::material::DruckerPrager],
     dt: Real,
     substep: Substep,
@@ -198,8 +213,11 @@ fn advance<const D: usize>(
         .into_par_iter()
         .enumerate()
         .for_each(|(i, (x, v, rho, sigma, adps))| {
-            let r = &rates[i];
-            let v_new = from.v[i] + r.acc * dt;
+            let r = &rates.rates[i];
+            let mut v_new = from.v[i] + r.acc * dt;
+            if let (Some(law), Some(push)) = (rates.friction, rates.pushes.get(i)) {
+                v_new = law.slide(v_new, push, dt);
+            }
             *x = from.x[i]
                 + if full {
                     (from.v[i] + v_new) * (0.5 * dt)

@@ -9,6 +9,7 @@
 //! `run` writes the `output` files; `validate` runs the laboratory suite.
 
 pub mod bench;
+pub mod boundary;
 pub mod case;
 pub mod integrator;
 pub mod kernel;

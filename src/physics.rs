@@ -33,6 +33,8 @@ pub enum WallCondition {
     #[default]
     NoSlip,
     FreeSlip,
+    /// Free slip plus Coulomb friction by the case's friction law (`boundary`).
+    Friction,
 }
 
 /// Artificial stress against the tensile instability (Gray, Monaghan & Swift 2001).
@@ -144,6 +146,10 @@ impl<const D: usize> Side<D> {
 /// `art_j` is j's artificial stress, where it has one.
 trait PairSum<const D: usize> {
     fn add(&mut self, xij: &Vector<D>, r2: Real, j: &Side<D>, art_j: Option<&Matrix<D>>);
+    /// Called once before the wall neighbours.
+    fn begin_walls(&mut self) {}
+    /// Called for each friction wall neighbour, with its normal.
+    fn friction_wall(&mut self, _normal: &Vector<D>) {}
 }
 
 /// Running sums of particle i over its neighbours: density rate, velocity
@@ -164,6 +170,10 @@ struct Sums<'a, 'm, const D: usize> {
     stress_force: Vector<D>,
     /// The viscosity and artificial-stress terms of the acceleration.
     acc: Vector<D>,
+    /// The acceleration before the wall neighbours were added.
+    before_walls: Vector<D>,
+    /// The sum of the normals of the friction walls in the support.
+    friction_normal: Vector<D>,
 }
 
 impl<const D: usize> Sums<'_, '_, D> {
@@ -173,12 +183,31 @@ impl<const D: usize> Sums<'_, '_, D> {
         (me.stress_volume * self.volume_gradient / me.volume + self.stress_force) / me.rho
             + self.acc
     }
+
+    /// The push `N n` of the friction walls (`boundary`): the walls' part of
+    /// the acceleration along their mean normal n, where it pushes away.
+    fn friction_push(&self, acceleration: &Vector<D>) -> Vector<D> {
+        let norm = self.friction_normal.norm();
+        if norm == 0.0 {
+            return Vector::<D>::zeros();
+        }
+        let n = self.friction_normal / norm;
+        n * (acceleration - self.before_walls).dot(&n).max(0.0)
+    }
 }
 
 impl<const D: usize> PairSum<D> for Sums<'_, '_, D> {
     #[inline(always)]
     fn add(&mut self, xij: &Vector<D>, r2: Real, j: &Side<D>, art_j: Option<&Matrix<D>>) {
         self.model.interact(xij, r2, j, art_j, self);
+    }
+
+    fn begin_walls(&mut self) {
+        self.before_walls = self.acceleration();
+    }
+
+    fn friction_wall(&mut self, normal: &Vector<D>) {
+        self.friction_normal += normal;
     }
 }
 
@@ -272,21 +301,20 @@ impl<const D: usize> Neighbourhood<'_, D> {
         }
         let walls = self.walls;
         let no_slip = me.no_slip_image(walls.volume);
-        inside(
-            self.wall_cells,
-            &xi,
-            &walls.x,
-            support,
-            |j, xij, r2| match walls.condition[j] {
-                WallCondition::NoSlip => sum.add(xij, r2, &no_slip, my_art),
-                WallCondition::FreeSlip => {
-                    let n = &walls.normal[j];
-                    let m = Matrix::<D>::identity() - n * n.transpose() * 2.0;
-                    let art = my_art.map(|r| m * r * m);
-                    sum.add(xij, r2, &me.mirror_image(&m, walls.volume), art.as_ref())
-                }
-            },
-        );
+        sum.begin_walls();
+        inside(self.wall_cells, &xi, &walls.x, support, |j, xij, r2| {
+            let condition = walls.condition[j];
+            if condition == WallCondition::NoSlip {
+                return sum.add(xij, r2, &no_slip, my_art);
+            }
+            let n = &walls.normal[j];
+            if condition == WallCondition::Friction {
+                sum.friction_wall(n);
+            }
+            let m = Matrix::<D>::identity() - n * n.transpose() * 2.0;
+            let art = my_art.map(|r| m * r * m);
+            sum.add(xij, r2, &me.mirror_image(&m, walls.volume), art.as_ref())
+        });
     }
 }
 
@@ -443,13 +471,16 @@ impl<const D: usize> Model<'_, D> {
         }
     }
 
-    /// Computes every soil particle's rates at the current state. The cell
-    /// lists of `around` must have been built over its particles.
+    /// Computes every soil particle's rates at the current state, and into
+    /// `pushes` (unless it is empty: a case without friction walls) the push
+    /// of the friction walls on each (`boundary`). The cell lists of `around`
+    /// must have been built over its particles.
     pub fn rates(
         &self,
         around: &Neighbourhood<'_, D>,
         scratch: &mut Scratch<D>,
         out: &mut [Rate<D>],
+        pushes: &mut [Vector<D>],
     ) {
         let (soil, state) = (around.soil, around.state);
         // Per-particle pre-pass: what neighbours read, contiguous.
@@ -484,7 +515,7 @@ impl<const D: usize> Model<'_, D> {
             arts: &scratch.arts,
             support: self.kernel.support(),
         };
-        out.par_iter_mut().enumerate().for_each(|(i, rate)| {
+        let rate = |i: usize| {
             let me = gathered.sides[i];
             let mut sums = Sums {
                 model: self,
@@ -495,18 +526,32 @@ impl<const D: usize> Model<'_, D> {
                 volume_gradient: Vector::<D>::zeros(),
                 stress_force: Vector::<D>::zeros(),
                 acc: Vector::<D>::zeros(),
+                before_walls: Vector::<D>::zeros(),
+                friction_normal: Vector::<D>::zeros(),
             };
             around.for_each(i, &gathered, &mut sums);
             let material = &self.materials[soil.material[i] as usize];
             let (dsigma, dlambda) =
                 material.stress_rate(&state.sigma[i].tensor(), &embed(&sums.grad_v));
-            *rate = Rate {
+            let acc = sums.acceleration();
+            let rate = Rate {
                 drho: sums.drho,
-                acc: sums.acceleration() + self.gravity,
+                acc: acc + self.gravity,
                 dsigma: Sym3::from(&dsigma),
                 dlambda,
             };
-        });
+            (rate, sums.friction_push(&acc))
+        };
+        if pushes.is_empty() {
+            out.par_iter_mut()
+                .enumerate()
+                .for_each(|(i, out)| *out = rate(i).0);
+        } else {
+            out.par_iter_mut()
+                .zip(pushes.par_iter_mut())
+                .enumerate()
+                .for_each(|(i, (out, push))| (*out, *push) = rate(i));
+        }
     }
 }
 

@@ -6,7 +6,7 @@ use crate::kernel::Kernel;
 use crate::material::DruckerPrager;
 use crate::neighbours::CellList;
 use crate::particles::{Soil, State, Walls};
-use crate::physics::{Model, Rate, Scratch};
+use crate::physics::{Model, Rate, Scratch, WallCondition};
 use crate::space::{Real, Vector};
 
 pub struct Simulation<const D: usize> {
@@ -31,6 +31,9 @@ pub struct Simulation<const D: usize> {
     /// Scratch space of the reordering.
     seen: Vec<bool>,
     pub(crate) rates: Vec<Rate<D>>,
+    /// The friction walls' push on each soil particle (`boundary`); empty
+    /// when no wall has the friction condition.
+    pub(crate) pushes: Vec<Vector<D>>,
     /// Scratch space of the pair sums.
     pub(crate) scratch_space: Scratch<D>,
     /// Steps between reorderings of the soil by cell (None: never; for the
@@ -70,6 +73,7 @@ impl<const D: usize> Simulation<D> {
             scratch: soil.state.clone(),
             seen: Vec::new(),
             rates: vec![Rate::default(); n],
+            pushes: Vec::new(),
             scratch_space: Scratch::default(),
             reorder_interval: Some(REORDER_INTERVAL),
             case,
@@ -121,6 +125,8 @@ impl<const D: usize> Simulation<D> {
         self.walls = walls.permuted(self.wall_cells.order());
         self.wall_cells.build(&self.walls.x);
         self.wall_cells.mark_reach();
+        let friction = self.walls.condition.contains(&WallCondition::Friction);
+        self.pushes = vec![Vector::<D>::zeros(); if friction { self.soil.len() } else { 0 }];
     }
 
     /// Stores the soil in cell order when the step count is due: the pair

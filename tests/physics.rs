@@ -363,6 +363,47 @@ fn free_slip_floor_exerts_no_friction_no_slip_does() {
     assert!(stuck < 0.8, "no slip did not brake: {stuck}");
 }
 
+/// Coulomb friction on the floor (`boundary`): a stiff layer on a floor
+/// inclined at 20 degrees (periodic along the slope, so that no end wall
+/// holds it) slides with the acceleration of a rigid block,
+/// `g (sin theta - mu cos theta)`, when mu < tan theta, and sticks when
+/// mu > tan theta.
+#[test]
+fn coulomb_floor_friction_gives_the_rigid_block_acceleration() {
+    let mean_speed = |mu: Real| -> Real {
+        let case = common::case(
+            common::COLUMN_2D,
+            &[
+                "resolution.dx=0.0025",
+                "domain.length=0.05",
+                "domain.periodic=true",
+                "column.height=0.02",
+                "material.cohesion=1.0e5",
+                "numerics.slope_angle=20.0",
+                "boundary.condition=\"friction\"",
+                "boundary.friction.law=\"coulomb\"",
+                &format!("boundary.friction.mu={mu}"),
+            ],
+        );
+        let mut sim = Simulation::<2>::new(case);
+        run_to(&mut sim, 0.2);
+        sim.momentum()[0] / sim.soil.mass.iter().sum::<Real>()
+    };
+    let theta = (20.0 as Real).to_radians();
+    for mu in [0.0, 0.2] {
+        let expected = 9.81 * (theta.sin() - mu * theta.cos()) * 0.2;
+        let v = mean_speed(mu);
+        println!("mu {mu}: mean speed after 0.2 s {v:.4} m/s, rigid block {expected:.4}");
+        assert!(
+            (v - expected).abs() < 0.03 * expected,
+            "mu {mu}: {v} against {expected}"
+        );
+    }
+    let stuck = mean_speed(0.5);
+    println!("mu 0.5 (> tan 20 deg): mean speed {stuck:.2e} m/s");
+    assert!(stuck.abs() < 0.005, "the block did not stick: {stuck} m/s");
+}
+
 /// The time integrator is second order: on a smooth elastic problem (a block
 /// released without initial stress, ringing under gravity) the error of the
 /// positions falls four-fold when the Courant number halves.

@@ -5,6 +5,7 @@
 
 pub mod geometry;
 
+use crate::boundary::FrictionLaw;
 use crate::kernel::KernelKind;
 use crate::material::{DpFit, MaterialParams, MuI};
 use crate::physics::{ArtificialStress, WallCondition};
@@ -168,6 +169,9 @@ pub struct BoundarySettings {
     /// Layers of boundary particles; enough to fill the kernel support when absent.
     #[serde(default)]
     pub layers: Option<usize>,
+    /// The friction law of walls with `condition = "friction"`.
+    #[serde(default)]
+    pub friction: Option<FrictionLaw>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -502,9 +506,20 @@ impl Case {
             }
             d => return Err(format!("key `dimension` = {d}: expected 2 or 3")),
         }
+        if let Some(law) = &self.boundary.friction {
+            for (name, value) in law.parameters() {
+                let range = if name == "u_w" {
+                    Range::Positive
+                } else {
+                    Range::NonNegative
+                };
+                checks.push((format!("boundary.friction.{name}"), value, range));
+            }
+        }
         for (key, value, range) in checks {
             range.check(&key, value)?;
         }
+        self.check_friction()?;
         let fit = self
             .numerics
             .dp_fit
@@ -565,6 +580,26 @@ impl Case {
             ));
         }
         Ok(())
+    }
+}
+
+impl Case {
+    /// A friction law is given exactly when some wall has the friction condition.
+    fn check_friction(&self) -> Result<(), String> {
+        let b = &self.boundary;
+        let used = [Some(b.condition), b.side_walls]
+            .into_iter()
+            .flatten()
+            .any(|c| c == WallCondition::Friction);
+        match (used, &b.friction) {
+            (true, None) => Err("key `boundary.friction`: missing, expected a table with \
+                 law = \"coulomb\", \"lucas2014\" or \"wang2017\" for a wall with condition = \"friction\""
+                .into()),
+            (false, Some(_)) => Err("key `boundary.friction`: given, but no wall has \
+                 condition = \"friction\" (boundary.condition, boundary.side_walls)"
+                .into()),
+            _ => Ok(()),
+        }
     }
 }
 
