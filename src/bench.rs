@@ -124,13 +124,14 @@ pub fn yigong_size(boundary: usize) -> Case {
     let mut case = block(70_000, 16.0, YIGONG);
     let dx = case.resolution.dx;
     let layers = case.boundary.layers.expect("resolved") as Real;
-    let walls = case.column.height / dx;
+    let walls = case.column().height / dx;
     // Floor `layers (m + 2 layers)(m/2 + 2 layers)` plus the walls around it,
     // `2 layers walls (1.5 m)`, for a floor m by m/2 spacings.
     let (a, b) = (layers / 2.0, layers * (3.0 * walls + 3.0 * layers));
     let m = (-b + (b * b + 4.0 * a * boundary as Real).sqrt()) / (2.0 * a);
-    case.domain.length = m * dx;
-    case.domain.width = Some(0.5 * m * dx);
+    let domain = case.domain.as_mut().expect("a tank case");
+    domain.length = m * dx;
+    domain.width = Some(0.5 * m * dx);
     case
 }
 
@@ -202,7 +203,7 @@ pub fn run(job: &Job) -> Row {
 }
 
 fn measure<const D: usize>(job: &Job) -> Row {
-    let mut sim = Simulation::<D>::new(job.case.clone());
+    let mut sim = Simulation::<D>::new(job.case.clone()).expect("the bench's cases build");
     disorder(&mut sim, job.shuffle);
     if !job.reorder {
         sim.reorder_interval = None;

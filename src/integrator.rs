@@ -20,6 +20,9 @@ use crate::particles::{Soil, State};
 use crate::physics::{Neighbourhood, Rate};
 use crate::simulation::Simulation;
 use crate::space::{Real, Sym3, Vector};
+use crate::terrain::field::Field;
+use crate::terrain::field::normal;
+use crate::terrain::site::Bed;
 use rayon::prelude::*;
 
 /// Why a run stopped early.
@@ -64,7 +67,10 @@ impl<const D: usize> Simulation<D> {
             &self.materials,
             dt,
             substep,
-            self.case.period(),
+            Limits {
+                period: self.case.period(),
+                min_density_ratio: self.case.numerics.min_density_ratio,
+            },
         );
     }
 
@@ -122,12 +128,43 @@ impl<const D: usize> Simulation<D> {
         self.advance(dt, Substep::Half);
         self.evaluate(true);
         self.advance(dt, Substep::Full);
+        if let Some(bed) = &self.bed {
+            terrain_contact(&mut self.scratch, bed, self.case.resolution.dx);
+            self.drop_off_terrain();
+        }
         self.check(&self.scratch)?;
         std::mem::swap(&mut self.soil.state, &mut self.scratch);
         self.time = lands_on.unwrap_or(self.time + dt);
         self.steps += 1;
         self.dt = dt;
         Ok(())
+    }
+
+    /// Field cases: removes the soil particles that have left the terrain
+    /// (off the edge of the DEM or profile, or below the box: fallen past an
+    /// edge of no data), adding their volume to `lost_volume`.
+    fn drop_off_terrain(&mut self) {
+        let up = D - 1;
+        let (lo, hi) = (self.lo, self.hi);
+        let on = |x: &Vector<D>| {
+            (0..up).all(|a| x[a] >= lo[a] && x[a] <= hi[a]) && (x[up] >= lo[up] || x[up].is_nan())
+        };
+        if self.scratch.x.par_iter().all(on) {
+            return;
+        }
+        let keep: Vec<bool> = self.scratch.x.iter().map(on).collect();
+        let densities = self.densities();
+        self.lost_volume += (0..keep.len())
+            .filter(|&i| !keep[i])
+            .map(|i| self.soil.mass[i] / densities[self.soil.material[i] as usize])
+            .sum::<Real>();
+        self.scratch.retain(&keep);
+        self.soil.retain(&keep);
+        let n = self.soil.len();
+        self.rates.truncate(n);
+        if !self.pushes.is_empty() {
+            self.pushes.truncate(n);
+        }
     }
 
     /// Every soil particle finite and inside the domain box.
@@ -143,7 +180,13 @@ impl<const D: usize> Simulation<D> {
             None => Ok(()),
             Some(i) => {
                 let left = s.x[i].iter().all(|c| c.is_finite()) && s.rho[i] > 0.0;
-                let (what, advice) = if left {
+                let (what, advice) = if left && self.map.is_some() {
+                    (
+                        "left the terrain's box",
+                        "it went off the edge of the terrain (give a larger DEM or profile) or \
+                         through it (more boundary.layers, a finer resolution.dx, or a lower time.cfl)",
+                    )
+                } else if left {
                     (
                         "left the domain",
                         "it went through or over a wall: check domain.length, domain.height \
@@ -170,6 +213,34 @@ impl<const D: usize> Simulation<D> {
     }
 }
 
+/// Terrain contact of a field case: a soil particle found more than half a
+/// spacing under the terrain surface (the bed the terrain particles lie
+/// under) is put back at that depth and loses the velocity into the ground.
+/// The wall images resist penetration only through the soil particle's own
+/// stress (`physics`), which a particle falling freely (no neighbours, no
+/// stress) does not have: spray off a cliff would otherwise fall through
+/// the terrain layer. Dense flow never reaches that depth (its lowest
+/// particles rest half a spacing or more above the top boundary layer).
+fn terrain_contact<const D: usize>(state: &mut State<D>, bed: &Bed<D>, dx: Real) {
+    let up = D - 1;
+    let step = bed.normal_step(dx);
+    (state.x.par_iter_mut(), state.v.par_iter_mut())
+        .into_par_iter()
+        .for_each(|(x, v)| {
+            let Some(height) = bed.at(x) else { return };
+            let floor = height - 0.5 * dx;
+            if x[up] >= floor {
+                return;
+            }
+            x[up] = floor;
+            let n = normal(bed, x, step);
+            let vn = v.dot(&n);
+            if vn < 0.0 {
+                *v -= n * vn;
+            }
+        });
+}
+
 #[derive(Clone, Copy, PartialEq)]
 enum Substep {
     /// `y_h = y_n + dt/2 f(y_n)`, positions with the old velocity.
@@ -188,6 +259,13 @@ struct Rates<'a, const D: usize> {
     friction: Option<FrictionLaw>,
 }
 
+/// What bounds the advanced state: the period along a periodic x, and the
+/// density floor (`numerics.min_density_ratio` of the bulk density).
+struct Limits {
+    period: Option<Real>,
+    min_density_ratio: Real,
+}
+
 /// `out = from + dt * rates` for every advanced field (positions wrapped
 /// into `[0, period)` along a periodic x), the velocity with basal friction
 /// applied (`boundary`) before it moves the particle.
@@ -198,8 +276,12 @@ fn advance<const D: usize>(
     materials: &[crate::material::DruckerPrager],
     dt: Real,
     substep: Substep,
-    period: Option<Real>,
+    limits: Limits,
 ) {
+    let Limits {
+        period,
+        min_density_ratio,
+    } = limits;
     let full = substep == Substep::Full;
     let dt = if full { dt } else { 0.5 * dt };
     let inv_sqrt3 = 1.0 / (3.0 as Real).sqrt();
@@ -228,8 +310,8 @@ fn advance<const D: usize>(
                 x[0] = x[0].rem_euclid(length);
             }
             *v = v_new;
-            *rho = from.rho[i] + r.drho * dt;
-            let m = &materials[from.material[i] as usize];
+            let m = materials[from.material[i] as usize].at_speed(v_new.norm());
+            *rho = (from.rho[i] + r.drho * dt).max(min_density_ratio * m.density);
             *sigma = Sym3::from(&m.admissible(&from.sigma[i].add_scaled(&r.dsigma, dt).tensor()));
             *adps = from.adps[i]
                 + if full {

@@ -135,19 +135,19 @@ fn execute(command: Command) -> anyhow::Result<()> {
             quiet,
         } => {
             threads(n)?;
+            let path = case.display().to_string();
             let case = Case::load(&case, &set)?;
             let out = run::default_out(&case, out.as_deref());
             on_signal();
-            report(
-                &run::run(
-                    case,
-                    &RunOptions {
-                        out: out.clone(),
-                        quiet,
-                    },
-                )?,
-                &out,
+            let summary = run::run(
+                case,
+                &RunOptions {
+                    out: out.clone(),
+                    quiet,
+                },
             )
+            .with_context(|| path)?;
+            report(&summary, &out)
         }
         Command::Resume {
             dir,
@@ -268,7 +268,7 @@ fn execute(command: Command) -> anyhow::Result<()> {
             threads(n)?;
             let path = case.display().to_string();
             let case = Case::load(&case, &set)?;
-            let p = run::plan(&case);
+            let p = run::plan(&case).map_err(|e| anyhow::anyhow!("{path}: {e}"))?;
             println!("{path}: ok");
             println!(
                 "  case {} ({}D), kernel {:?}, h = {:.4e} m (h/dx = {}), Drucker-Prager fit {:?}",
@@ -283,6 +283,12 @@ fn execute(command: Command) -> anyhow::Result<()> {
                 "  particles: {} soil, {} boundary; {:.1} neighbours per soil particle",
                 p.soil, p.boundary, p.mean_neighbours
             );
+            if let Some((sampled, particles)) = p.release_volume {
+                println!(
+                    "  release: {particles:.4e} m^{d} in particles, {sampled:.4e} m^{d} by the release's thickness on the lattice",
+                    d = case.dimension
+                );
+            }
             println!(
                 "  time step {:.3e} s at rest -> about {} steps to t = {} s",
                 p.dt, p.steps, case.time.end
@@ -300,30 +306,58 @@ fn execute(command: Command) -> anyhow::Result<()> {
 
 /// Prints the outcome; a run that did not complete is an error.
 fn report(s: &Summary, out: &std::path::Path) -> anyhow::Result<()> {
-    let h = &s.headline;
     println!(
-        "{}: {} at t = {:.4} s after {} steps in {:.1} s ({:.3e} particle-steps/s); front {:.4} m, height at wall {:.4} m; outputs in {}",
+        "{}: {} at t = {:.4} s after {} steps in {:.1} s ({:.3e} particle-steps/s); outputs in {}",
         s.case,
         s.status,
         s.simulated_time_s,
         s.steps,
         s.wall_seconds,
         s.particle_steps_per_second,
-        h.front_m,
-        h.height_at_wall_m,
         out.display()
     );
-    if let Some(r) = &h.reference {
+    if let Some(h) = &s.headline {
         println!(
-            "  vs experiment: front {:+.2} % (reference {:.4} m), surface RMS {:.2} mm, height at wall {:+.2} mm{}",
-            r.front_error_percent,
-            r.reference_front_m,
-            r.surface_rms_m * 1e3,
-            r.height_at_wall_error_m * 1e3,
-            r.failure_line_rms_m
-                .map(|f| format!(", failure line RMS {:.2} mm", f * 1e3))
-                .unwrap_or_default()
+            "  front {:.4} m, height at wall {:.4} m",
+            h.front_m, h.height_at_wall_m
         );
+        if let Some(r) = &h.reference {
+            println!(
+                "  vs experiment: front {:+.2} % (reference {:.4} m), surface RMS {:.2} mm, height at wall {:+.2} mm{}",
+                r.front_error_percent,
+                r.reference_front_m,
+                r.surface_rms_m * 1e3,
+                r.height_at_wall_error_m * 1e3,
+                r.failure_line_rms_m
+                    .map(|f| format!(", failure line RMS {:.2} mm", f * 1e3))
+                    .unwrap_or_default()
+            );
+        }
+    }
+    if let Some(f) = &s.field {
+        println!(
+            "  runout {:.0} m, drop height {:.0} m, H/L {:.3}, impacted area {:.3e} m2, deposit {:.3e} of {:.3e} m3, at rest {}",
+            f.runout_m,
+            f.drop_height_m,
+            f.h_over_l,
+            f.impacted_area_m2,
+            f.deposit_volume_m3,
+            f.released_volume_m3,
+            f.time_to_rest_s
+                .map(|t| format!("from t = {t} s"))
+                .unwrap_or_else(|| "not reached".into())
+        );
+        for g in &f.gauges {
+            println!(
+                "  gauge {}: arrival {}, max depth {:.1} m, max speed {:.1} m/s",
+                g.name,
+                g.arrival_s
+                    .map(|t| format!("t = {t:.1} s"))
+                    .unwrap_or_else(|| "never".into()),
+                g.max_depth_m,
+                g.max_speed_m_s
+            );
+        }
     }
     match s.status {
         Status::Completed => Ok(()),

@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 pub const GAP_BINS: usize = 2;
 
 /// Heights of the deposit on bins `[k dx, (k+1) dx)`.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Profile {
     pub dx: Real,
     pub heights: Vec<Real>,

@@ -47,6 +47,15 @@ impl<const D: usize> std::ops::DerefMut for Soil<D> {
 }
 
 impl<const D: usize> State<D> {
+    /// Keeps the particles with `keep[i]`, in their order.
+    pub fn retain(&mut self, keep: &[bool]) {
+        retain(&mut self.x, keep);
+        retain(&mut self.v, keep);
+        retain(&mut self.rho, keep);
+        retain(&mut self.sigma, keep);
+        retain(&mut self.adps, keep);
+    }
+
     pub fn len(&self) -> usize {
         self.x.len()
     }
@@ -86,14 +95,30 @@ impl<const D: usize> Soil<D> {
         permute(&mut self.id, order, seen);
     }
 
-    /// The index of each particle by id: `by_id()[id]` is where it is now.
+    /// The indices of the particles in the order of their ids (while every
+    /// id is there, `by_id()[id]` is where particle `id` is now).
     pub fn by_id(&self) -> Vec<u32> {
-        let mut at = vec![0u32; self.len()];
-        for (k, &id) in self.id.iter().enumerate() {
-            at[id as usize] = k as u32;
-        }
+        let mut at: Vec<u32> = (0..self.len() as u32).collect();
+        at.sort_unstable_by_key(|&k| self.id[k as usize]);
         at
     }
+
+    /// Keeps the particles with `keep[i]`, in their order.
+    pub fn retain(&mut self, keep: &[bool]) {
+        self.state.retain(keep);
+        retain(&mut self.x0, keep);
+        retain(&mut self.mass, keep);
+        retain(&mut self.material, keep);
+        retain(&mut self.id, keep);
+    }
+}
+
+fn retain<T>(v: &mut Vec<T>, keep: &[bool]) {
+    let mut k = 0;
+    v.retain(|_| {
+        k += 1;
+        keep[k - 1]
+    });
 }
 
 /// `v[k] = old v[order[k]]` in place, one cycle of the permutation at a time.

@@ -530,7 +530,7 @@ impl<const D: usize> Model<'_, D> {
                 friction_normal: Vector::<D>::zeros(),
             };
             around.for_each(i, &gathered, &mut sums);
-            let material = &self.materials[soil.material[i] as usize];
+            let material = self.materials[soil.material[i] as usize].at_speed(me.v.norm());
             let (dsigma, dlambda) =
                 material.stress_rate(&state.sigma[i].tensor(), &embed(&sums.grad_v));
             let acc = sums.acceleration();

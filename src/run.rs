@@ -5,6 +5,7 @@ use crate::case::{Case, FrameFormat};
 use crate::measure::{self, Headline, Profile, ReferenceErrors, VelocityField};
 use crate::output::checkpoint::{self, Checkpoint};
 use crate::output::csv::{SeriesRow, write_field, write_particles, write_profiles, write_series};
+use crate::output::hazard::{self, FieldResults, HazardMaps, Snapshot};
 use crate::output::plot::{
     ProfilePlot, profile_points, write_field_png, write_profile_png, write_profiles_png,
 };
@@ -13,6 +14,7 @@ use crate::output::{rows, vtk};
 use crate::physics::Rate;
 use crate::simulation::Simulation;
 use crate::space::{Matrix, Real, Tensor3, Vector};
+use crate::terrain::site::Map;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -65,21 +67,33 @@ struct Runner<'a, const D: usize> {
     next_output: Real,
     /// Wall seconds of earlier segments (before a resume).
     wall_before: Real,
+    /// A field case's hazard maps, updated every step.
+    hazard: Option<HazardMaps>,
 }
 
 impl<'a, const D: usize> Runner<'a, D> {
     fn new(case: Case, opts: &'a RunOptions) -> anyhow::Result<Self> {
+        // Built before anything is written: a case that fails to build
+        // leaves an earlier run's folder as it was.
+        let next_output = case.time.output_interval;
+        let sim = Simulation::new(case).map_err(anyhow::Error::msg)?;
         std::fs::create_dir_all(opts.out.join("frames"))
             .with_context(|| format!("cannot create {}", opts.out.display()))?;
+        let hazard = sim
+            .map
+            .as_ref()
+            .map(|m| HazardMaps::new(&m.ground, sim.case.output.depth_threshold));
         let mut runner = Self {
-            next_output: case.time.output_interval,
-            sim: Simulation::new(case),
+            next_output,
+            sim,
             opts,
             frames: Vec::new(),
             series: Vec::new(),
             profiles: Vec::new(),
             wall_before: 0.0,
+            hazard,
         };
+        runner.update_hazard();
         runner.output("frame_0000")?;
         Ok(runner)
     }
@@ -88,6 +102,7 @@ impl<'a, const D: usize> Runner<'a, D> {
         let mut sim = Simulation::restore(c.case, c.soil, c.time, c.steps, c.next_stage)
             .map_err(anyhow::Error::msg)?;
         sim.dt = c.dt;
+        sim.lost_volume = c.lost_volume;
         Ok(Self {
             sim,
             opts,
@@ -96,6 +111,7 @@ impl<'a, const D: usize> Runner<'a, D> {
             profiles: c.profiles,
             next_output: c.next_output,
             wall_before: c.wall_seconds,
+            hazard: c.hazard,
         })
     }
 
@@ -116,6 +132,8 @@ impl<'a, const D: usize> Runner<'a, D> {
             frames: self.frames.clone(),
             series: self.series.clone(),
             profiles: self.profiles.clone(),
+            hazard: self.hazard.clone(),
+            lost_volume: sim.lost_volume,
             wall_seconds: wall,
         }
         .write(&self.opts.out)
@@ -145,6 +163,7 @@ impl<'a, const D: usize> Runner<'a, D> {
                 self.output("last_good")?;
                 break;
             }
+            self.update_hazard();
             let t = self.sim.time;
             if stop == Some(t) {
                 self.stop_outputs(t)?;
@@ -167,19 +186,42 @@ impl<'a, const D: usize> Runner<'a, D> {
         self.finish(status, diagnosis, wall)
     }
 
+    /// Takes the current state into the hazard maps (field cases).
+    fn update_hazard(&mut self) {
+        let sim = &self.sim;
+        if let (Some(maps), Some(map)) = (&mut self.hazard, &sim.map) {
+            let now = Snapshot::of(
+                &map.ground,
+                &sim.soil,
+                sim.case.resolution.dx,
+                &sim.densities(),
+            );
+            maps.update(&now, sim.time);
+        }
+    }
+
     /// A frame and a row of the series at the current time.
     fn output(&mut self, name: &str) -> anyhow::Result<()> {
         let sim = &self.sim;
         let dx = sim.case.resolution.dx;
-        let surface = Profile::surface(&sim.soil, dx);
+        let (front, height_at_wall) = match &sim.map {
+            Some(map) => (sim.travel(map.source_top), Real::NAN),
+            None => {
+                let surface = Profile::surface(&sim.soil, dx);
+                (surface.front(), surface.height_at_wall())
+            }
+        };
+        let rest = sim.case.output.rest_speed;
         self.series.push(SeriesRow {
             t: sim.time,
             step: sim.steps,
             dt: sim.dt,
             kinetic_energy: sim.kinetic_energy(),
             max_speed: sim.max_speed(),
-            front: surface.front(),
-            height_at_wall: surface.height_at_wall(),
+            front,
+            height_at_wall,
+            mean_speed: sim.mean_speed(),
+            moving_volume: sim.moving_volume(rest),
         });
         write_series(&self.path("series.csv"), &self.series)?;
         let all = || rows(&sim.soil, &sim.walls, sim.case.material.density);
@@ -217,7 +259,7 @@ impl<'a, const D: usize> Runner<'a, D> {
                 .map_err(|e| anyhow::anyhow!("profiles.png: {e}"))?;
         }
         if sim.case.output.field_times.contains(&t) {
-            let y_mid = 0.5 * sim.case.domain.width.unwrap_or(0.0);
+            let y_mid = 0.5 * sim.case.domain().width.unwrap_or(0.0);
             let field = VelocityField::sample(&sim.soil, &sim.kernel, dx, y_mid);
             let stem = format!("field_{t:.3}");
             write_field(&self.path(&format!("{stem}.csv")), &field)?;
@@ -242,7 +284,10 @@ impl<'a, const D: usize> Runner<'a, D> {
             &self.path("final.csv"),
             rows(&sim.soil, &sim.walls, sim.case.material.density),
         )?;
-        let headline = self.headline()?;
+        let (headline, field) = match &sim.map {
+            Some(map) => (None, Some(self.field_results(map)?)),
+            None => (Some(self.headline()?), None),
+        };
         let summary = Summary {
             case: sim.case.name.clone(),
             dimension: D,
@@ -260,6 +305,7 @@ impl<'a, const D: usize> Runner<'a, D> {
             smoothing_length_m: sim.kernel.h(),
             last_dt_s: sim.dt,
             headline,
+            field,
             profiles: self
                 .profiles
                 .iter()
@@ -270,11 +316,39 @@ impl<'a, const D: usize> Runner<'a, D> {
                     profile: p.clone(),
                 })
                 .collect(),
-            final_profile: Profile::surface(&sim.soil, sim.case.resolution.dx),
+            final_profile: if sim.map.is_some() {
+                Profile::default()
+            } else {
+                Profile::surface(&sim.soil, sim.case.resolution.dx)
+            },
             settings: sim.case.clone(),
         };
         summary.write(&self.path("summary.json"))?;
         Ok(summary)
+    }
+
+    /// A field case's hazard maps (rasters and pictures) and headline numbers.
+    fn field_results(&self, map: &Map) -> anyhow::Result<FieldResults> {
+        let sim = &self.sim;
+        let maps = self.hazard.as_ref().expect("a field case has hazard maps");
+        let deposit = Snapshot::of(
+            &map.ground,
+            &sim.soil,
+            sim.case.resolution.dx,
+            &sim.densities(),
+        );
+        hazard::write::<D>(&self.opts.out, &sim.case.name, map, maps, &deposit)?;
+        let mean_speeds: Vec<(Real, Real)> =
+            self.series.iter().map(|r| (r.t, r.mean_speed)).collect();
+        Ok(FieldResults::new(
+            map,
+            maps,
+            &deposit,
+            sim.initial_volume() + sim.lost_volume,
+            sim.lost_volume,
+            &mean_speeds,
+            &sim.case.output,
+        ))
     }
 
     /// Front, height at the wall, errors against the reference, and the profile plot.
@@ -321,7 +395,7 @@ impl<'a, const D: usize> Runner<'a, D> {
         .map_err(|e| anyhow::anyhow!("profile.png: {e}"))?;
         Ok(Headline {
             front_m: surface.front(),
-            runout_ratio: (surface.front() - sim.case.column.length) / sim.case.column.length,
+            runout_ratio: (surface.front() - sim.case.column().length) / sim.case.column().length,
             height_at_wall_m: surface.height_at_wall(),
             final_max_speed_m_s: sim.max_speed(),
             reference: errors,
@@ -336,7 +410,7 @@ fn progress_bar(end: Real, quiet: bool) -> ProgressBar {
     }
     bar.set_style(
         ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} ms simulated  [{elapsed_precise}, ETA {eta}]  {msg}",
+            "{bar:40} {pos}/{len} ms simulated ({per_sec})  [{elapsed_precise}, ETA {eta}]  {msg}",
         )
         .expect("valid template"),
     );
@@ -353,18 +427,20 @@ pub struct Plan {
     pub steps: u64,
     pub estimated_wall_s: Real,
     pub estimated_memory_bytes: usize,
+    /// A field case's release volume: by its thickness on the lattice, and in particles.
+    pub release_volume: Option<(Real, Real)>,
 }
 
 /// Builds the particles and times a few steps, without writing anything.
-pub fn plan(case: &Case) -> Plan {
+pub fn plan(case: &Case) -> Result<Plan, String> {
     match case.dimension {
         2 => plan_dim::<2>(case),
         _ => plan_dim::<3>(case),
     }
 }
 
-fn plan_dim<const D: usize>(case: &Case) -> Plan {
-    let mut sim = Simulation::<D>::new(case.clone());
+fn plan_dim<const D: usize>(case: &Case) -> Result<Plan, String> {
+    let mut sim = Simulation::<D>::new(case.clone())?;
     // One step to warm up (thread pool, first allocations), then three timed.
     let _ = sim.step();
     let start = Instant::now();
@@ -384,7 +460,7 @@ fn plan_dim<const D: usize>(case: &Case) -> Plan {
         + std::mem::size_of::<Matrix<D>>()
         + 8;
     let per_wall = 2 * std::mem::size_of::<Vector<D>>() + 8;
-    Plan {
+    Ok(Plan {
         soil: sim.soil.len(),
         boundary: sim.walls.len(),
         mean_neighbours: neighbours,
@@ -393,7 +469,11 @@ fn plan_dim<const D: usize>(case: &Case) -> Plan {
         steps,
         estimated_wall_s: per_step * steps as Real,
         estimated_memory_bytes: per_soil * sim.soil.len() + per_wall * sim.walls.len(),
-    }
+        release_volume: sim
+            .map
+            .as_ref()
+            .map(|m| (m.release_volume, sim.soil_volume())),
+    })
 }
 
 /// `out/<case name>` unless `--out` says otherwise.

@@ -8,6 +8,7 @@ use crate::neighbours::CellList;
 use crate::particles::{Soil, State, Walls};
 use crate::physics::{Model, Rate, Scratch, WallCondition};
 use crate::space::{Real, Vector};
+use crate::terrain::site::{self, Bed, Map};
 
 pub struct Simulation<const D: usize> {
     pub case: Case,
@@ -39,6 +40,12 @@ pub struct Simulation<const D: usize> {
     /// Steps between reorderings of the soil by cell (None: never; for the
     /// benchmark that measures what reordering buys).
     pub reorder_interval: Option<u64>,
+    /// A field case's grid and source (for the hazard outputs).
+    pub map: Option<Map>,
+    /// Volume of the soil that left the terrain (field cases), m^3.
+    pub lost_volume: Real,
+    /// A field case's terrain surface (for the terrain contact).
+    pub(crate) bed: Option<Bed<D>>,
 }
 
 /// Steps between reorderings of the soil by cell: often enough that
@@ -47,16 +54,35 @@ pub struct Simulation<const D: usize> {
 const REORDER_INTERVAL: u64 = 10;
 
 impl<const D: usize> Simulation<D> {
-    pub fn new(case: Case) -> Self {
+    /// Builds the particles of a case: a column in its tank, or a field
+    /// case's release on its terrain (which reads the case's rasters: the
+    /// error names the key, the file and the problem).
+    pub fn new(case: Case) -> Result<Self, String> {
         assert_eq!(
             case.dimension, D,
             "case dimension and solver dimension differ"
         );
-        let soil = geometry::soil::<D>(&case);
-        let walls = geometry::walls::<D>(&case);
+        let (soil, walls, (lo, hi), map, bed) = if case.is_field() {
+            let site = site::build::<D>(&case)?;
+            let (lo, hi) = (site.lo, site.hi);
+            (
+                site.soil,
+                site.walls,
+                (lo, hi),
+                Some(site.map),
+                Some(site.bed),
+            )
+        } else {
+            (
+                geometry::soil::<D>(&case),
+                geometry::walls::<D>(&case),
+                geometry::domain_box::<D>(&case),
+                None,
+                None,
+            )
+        };
         let h = case.resolution.h_over_dx * case.resolution.dx;
         let kernel = Kernel::new(case.numerics.kernel, h, D);
-        let (lo, hi) = geometry::domain_box::<D>(&case);
         let cells = || {
             let grid = CellList::new(lo, hi, kernel.support());
             match case.period() {
@@ -87,9 +113,12 @@ impl<const D: usize> Simulation<D> {
             next_stage: 0,
             lo,
             hi,
+            map,
+            bed,
+            lost_volume: 0.0,
         };
         sim.set_walls(walls);
-        sim
+        Ok(sim)
     }
 
     /// A simulation continued from a saved state: the case (with its stages
@@ -102,8 +131,11 @@ impl<const D: usize> Simulation<D> {
         steps: u64,
         next_stage: usize,
     ) -> Result<Self, String> {
-        let mut sim = Self::new(case);
-        if soil.len() != sim.soil.len() {
+        let mut sim = Self::new(case)?;
+        // A field case may have lost particles off its terrain.
+        let fits =
+            soil.len() == sim.soil.len() || (sim.map.is_some() && soil.len() < sim.soil.len());
+        if !fits {
             return Err(format!(
                 "the checkpoint holds {} soil particles where its case builds {}",
                 soil.len(),
@@ -111,6 +143,10 @@ impl<const D: usize> Simulation<D> {
             ));
         }
         sim.scratch = soil.state.clone();
+        sim.rates.truncate(soil.len());
+        if !sim.pushes.is_empty() {
+            sim.pushes.truncate(soil.len());
+        }
         sim.soil = soil;
         sim.time = time;
         sim.steps = steps;
@@ -187,6 +223,59 @@ impl<const D: usize> Simulation<D> {
             .zip(&self.soil.mass)
             .map(|(v, m)| 0.5 * m * v.norm_squared())
             .sum()
+    }
+
+    /// Volume of the soil, `sum m/rho`, m^3 (m^2 in 2D).
+    pub fn soil_volume(&self) -> Real {
+        self.soil
+            .mass
+            .iter()
+            .zip(&self.soil.rho)
+            .map(|(m, r)| m / r)
+            .sum()
+    }
+
+    /// The bulk density of each material, kg/m^3.
+    pub fn densities(&self) -> Vec<Real> {
+        self.materials.iter().map(|m| m.density).collect()
+    }
+
+    /// Volume of the soil at its initial density, `sum m/rho_0`.
+    pub fn initial_volume(&self) -> Real {
+        self.soil
+            .mass
+            .iter()
+            .zip(&self.soil.material)
+            .map(|(m, k)| m / self.materials[*k as usize].density)
+            .sum()
+    }
+
+    /// Mean soil speed, m/s.
+    pub fn mean_speed(&self) -> Real {
+        let n = self.soil.len().max(1) as Real;
+        self.soil.v.iter().map(|v| v.norm()).sum::<Real>() / n
+    }
+
+    /// Volume (at the bulk density, as the hazard maps count it) of the soil
+    /// moving faster than `speed`.
+    pub fn moving_volume(&self, speed: Real) -> Real {
+        (0..self.soil.len())
+            .filter(|&i| self.soil.v[i].norm() > speed)
+            .map(|i| self.soil.mass[i] / self.materials[self.soil.material[i] as usize].density)
+            .sum()
+    }
+
+    /// The largest horizontal distance of a soil particle from the plan
+    /// point of `from` (x, y, z; y ignored in 2D).
+    pub fn travel(&self, from: [Real; 3]) -> Real {
+        self.soil
+            .x
+            .iter()
+            .map(|x| {
+                let dy = if D == 3 { x[1] - from[1] } else { 0.0 };
+                (x[0] - from[0]).hypot(dy)
+            })
+            .fold(0.0, Real::max)
     }
 
     /// Largest soil speed, m/s.

@@ -334,7 +334,7 @@ fn metrics(d: &Done) -> Vec<Metric> {
         let name = format!("front at t = {} s", p.t);
         out.push(m(&name, "m", p.front_m, None, None, false));
     }
-    let h = &s.headline;
+    let h = s.headline.as_ref().expect("validation runs tank cases");
     match &h.reference {
         Some(r) => {
             out.push(m(

@@ -43,7 +43,7 @@ fn steps_allocate_nothing_once_warm() {
         .build()
         .unwrap();
     pool.install(|| {
-        let mut sim = Simulation::<2>::new(common::bui2008(&["resolution.dx=0.01"]));
+        let mut sim = Simulation::<2>::new(common::bui2008(&["resolution.dx=0.01"])).unwrap();
         assert_eq!(
             count_after_warm_up(&mut sim),
             0,
@@ -53,7 +53,7 @@ fn steps_allocate_nothing_once_warm() {
             common::COLUMN_2D,
             &["dimension=3", "column.width=0.02", "domain.width=0.02"],
         );
-        let mut sim = Simulation::<3>::new(case);
+        let mut sim = Simulation::<3>::new(case).unwrap();
         let n = count_after_warm_up(&mut sim);
         assert!(n < 10, "3D: {n} allocations in 40 steps");
     });

@@ -39,7 +39,7 @@ fn elastic_wave_travels_at_the_p_wave_speed() {
             "numerics.artificial_stress.epsilon=0.0",
         ],
     );
-    let mut sim = Simulation::<2>::new(case);
+    let mut sim = Simulation::<2>::new(case).unwrap();
     sim.set_walls(Walls::default());
     let m = sim.materials[0];
     let (c, rho, nu) = (m.sound_speed, m.density, sim.case.material.poisson_ratio);
@@ -85,11 +85,11 @@ fn elastic_wave_travels_at_the_p_wave_speed() {
 #[test]
 fn column_at_rest_stays_at_rest() {
     let case = common::case(common::COLUMN_2D, &["resolution.dx=0.0025"]);
-    let mut sim = Simulation::<2>::new(case);
+    let mut sim = Simulation::<2>::new(case).unwrap();
     run_to(&mut sim, 0.2);
     let g = sim.case.numerics.gravity;
     let rho = sim.case.material.density;
-    let h = sim.case.column.height;
+    let h = sim.case.column().height;
     let max_disp = (0..sim.soil.len())
         .map(|i| (sim.soil.x[i] - sim.soil.x0[i]).norm())
         .fold(0.0, Real::max);
@@ -132,7 +132,7 @@ fn momentum_and_mass_are_conserved() {
         common::COLUMN_2D,
         &["numerics.gravity=0.0", "initial_stress.state=\"zero\""],
     );
-    let mut sim = Simulation::<2>::new(case);
+    let mut sim = Simulation::<2>::new(case).unwrap();
     sim.set_walls(Walls::default());
     let mut seed: u64 = 99;
     for i in 0..sim.soil.len() {
@@ -180,7 +180,7 @@ fn closed_box_keeps_mass_and_dissipates() {
             "domain.height=0.2",
         ],
     );
-    let mut sim = Simulation::<2>::new(case);
+    let mut sim = Simulation::<2>::new(case).unwrap();
     for i in 0..sim.soil.len() {
         let x = sim.soil.x[i];
         sim.soil.v[i] = Vector::<2>::new((x[1] - 0.025) * 20.0, -(x[0] - 0.025) * 20.0);
@@ -209,7 +209,7 @@ fn results_do_not_depend_on_thread_count() {
             .build()
             .unwrap();
         pool.install(|| {
-            let mut sim = Simulation::<2>::new(common::bui2008(&["resolution.dx=0.01"]));
+            let mut sim = Simulation::<2>::new(common::bui2008(&["resolution.dx=0.01"])).unwrap();
             for _ in 0..300 {
                 sim.step().unwrap();
             }
@@ -236,7 +236,7 @@ fn results_do_not_depend_on_thread_count() {
 #[test]
 fn particle_order_changes_only_round_off() {
     let run = |reorder: Option<u64>, shuffle: bool| {
-        let mut sim = Simulation::<2>::new(common::bui2008(&["resolution.dx=0.01"]));
+        let mut sim = Simulation::<2>::new(common::bui2008(&["resolution.dx=0.01"])).unwrap();
         sim.reorder_interval = reorder;
         if shuffle {
             let n = sim.soil.len() as u32;
@@ -274,7 +274,7 @@ fn particle_order_changes_only_round_off() {
 /// A non-finite state stops the step with a diagnosis and keeps the last good state.
 #[test]
 fn divergence_is_reported_and_the_last_state_kept() {
-    let mut sim = Simulation::<2>::new(common::bui2008(&["resolution.dx=0.01"]));
+    let mut sim = Simulation::<2>::new(common::bui2008(&["resolution.dx=0.01"])).unwrap();
     sim.step().unwrap();
     let good = sim.soil.x.clone();
     sim.soil.v[5][0] = Real::NAN;
@@ -298,7 +298,7 @@ fn three_dimensional_column_collapses() {
             "boundary.condition=\"free_slip\"",
         ],
     );
-    let mut sim = Simulation::<3>::new(case);
+    let mut sim = Simulation::<3>::new(case).unwrap();
     run_to(&mut sim, 0.15);
     let front = sim.soil.x.iter().map(|x| x[0]).fold(0.0, Real::max);
     println!("3D front after 0.15 s: {front:.4} m ({} steps)", sim.steps);
@@ -318,7 +318,7 @@ fn stages_change_the_material_at_their_time() {
         "{}\n[[stages]]\ntime = 0.01\nfriction_angle = 10.0\ncohesion = 500.0\n",
         common::COLUMN_2D
     );
-    let mut sim = Simulation::<2>::new(common::case(&text, &[]));
+    let mut sim = Simulation::<2>::new(common::case(&text, &[])).unwrap();
     let before = sim.materials[0];
     let mut hit = false;
     while sim.time < 0.02 {
@@ -349,7 +349,7 @@ fn free_slip_floor_exerts_no_friction_no_slip_does() {
                 &format!("boundary.condition=\"{condition}\""),
             ],
         );
-        let mut sim = Simulation::<2>::new(case);
+        let mut sim = Simulation::<2>::new(case).unwrap();
         for v in sim.soil.v.iter_mut() {
             v[0] = 0.5;
         }
@@ -385,7 +385,7 @@ fn coulomb_floor_friction_gives_the_rigid_block_acceleration() {
                 &format!("boundary.friction.mu={mu}"),
             ],
         );
-        let mut sim = Simulation::<2>::new(case);
+        let mut sim = Simulation::<2>::new(case).unwrap();
         run_to(&mut sim, 0.2);
         sim.momentum()[0] / sim.soil.mass.iter().sum::<Real>()
     };
@@ -420,7 +420,7 @@ fn time_integration_converges_at_second_order() {
                 &format!("time.cfl={cfl}"),
             ],
         );
-        let mut sim = Simulation::<2>::new(case);
+        let mut sim = Simulation::<2>::new(case).unwrap();
         run_to(&mut sim, 0.004);
         sim.soil.state.x
     };
@@ -457,7 +457,7 @@ fn periodic_layer_is_the_same_in_every_column() {
             "initial_stress.state=\"zero\"",
         ],
     );
-    let mut sim = Simulation::<2>::new(case);
+    let mut sim = Simulation::<2>::new(case).unwrap();
     run_to(&mut sim, 0.05);
     let dx = sim.case.resolution.dx;
     let layers = (0.03 / dx).round() as usize;

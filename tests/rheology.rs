@@ -58,9 +58,9 @@ periodic = true
     let (g, rho, depth) = (
         case.numerics.gravity,
         case.material.density,
-        case.column.height,
+        case.column().height,
     );
-    let mut sim = Simulation::<2>::new(case);
+    let mut sim = Simulation::<2>::new(case).unwrap();
     let rheology = sim.materials[0].mu_i.expect("mu(I) material");
     let tan = theta.tan();
     let i_theta = rheology.i0 * (tan - rheology.mu_s) / (rheology.mu_2 - tan);
@@ -147,7 +147,7 @@ fn large_mu_i_viscosity_limits_the_time_step() {
         let mut set = mu_i.to_vec();
         let key = format!("material.mu_i.grain_diameter={d}");
         set.push(&key);
-        let mut sim = Simulation::<2>::new(common::case(common::COLUMN_2D, &set));
+        let mut sim = Simulation::<2>::new(common::case(common::COLUMN_2D, &set)).unwrap();
         sim.step().unwrap();
         sim.dt
     };

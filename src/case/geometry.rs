@@ -11,22 +11,22 @@ use crate::space::{Real, Tensor3, Vector};
 /// (the y extent only in 3D). The last axis is vertical.
 pub fn interior<const D: usize>(case: &Case) -> Vector<D> {
     let mut e = Vector::<D>::zeros();
-    e[0] = case.domain.length;
+    e[0] = case.domain().length;
     if D == 3 {
-        e[1] = case.domain.width.expect("resolved");
+        e[1] = case.domain().width.expect("resolved");
     }
-    e[D - 1] = case.domain.height.expect("resolved");
+    e[D - 1] = case.domain().height.expect("resolved");
     e
 }
 
 /// Extent of the column: `length x width x height`.
 fn column<const D: usize>(case: &Case) -> Vector<D> {
     let mut e = Vector::<D>::zeros();
-    e[0] = case.column.length;
+    e[0] = case.column().length;
     if D == 3 {
-        e[1] = case.column.width.expect("validated");
+        e[1] = case.column().width.expect("validated");
     }
-    e[D - 1] = case.column.height;
+    e[D - 1] = case.column().height;
     e
 }
 
@@ -68,7 +68,7 @@ pub fn soil<const D: usize>(case: &Case) -> Soil<D> {
     let mass = m.density * dx.powi(D as i32);
     let k0 = case.initial_stress.k0.expect("resolved");
     let g = -case.gravity::<D>()[D - 1];
-    let h = case.column.height;
+    let h = case.column().height;
     let mut soil = Soil::default();
     lattice(Vector::<D>::zeros(), column::<D>(case), dx, |x| {
         let sigma = match case.initial_stress.state {
@@ -96,7 +96,7 @@ pub fn walls<const D: usize>(case: &Case) -> Walls<D> {
     let inner = interior::<D>(case);
     let (mut lo, mut hi) = (Vector::<D>::repeat(-pad), inner + Vector::<D>::repeat(pad));
     hi[D - 1] = inner[D - 1];
-    if case.domain.periodic {
+    if case.domain().periodic {
         (lo[0], hi[0]) = (0.0, inner[0]);
     }
     let mut walls = Walls {
@@ -126,8 +126,8 @@ pub fn domain_box<const D: usize>(case: &Case) -> (Vector<D>, Vector<D>) {
     let inner = interior::<D>(case);
     let mut lo = Vector::<D>::repeat(-pad);
     let mut hi = inner + Vector::<D>::repeat(pad);
-    hi[D - 1] = 2.0 * inner[D - 1].max(case.column.height) + pad;
-    if case.domain.periodic {
+    hi[D - 1] = 2.0 * inner[D - 1].max(case.column().height) + pad;
+    if case.domain().periodic {
         (lo[0], hi[0]) = (0.0, inner[0]);
     }
     (lo, hi)

@@ -4,6 +4,7 @@
 //! Every key is documented in `docs/case-reference.md`.
 
 pub mod geometry;
+pub mod site;
 
 use crate::boundary::FrictionLaw;
 use crate::kernel::KernelKind;
@@ -33,8 +34,18 @@ pub struct Case {
     #[serde(default)]
     pub numerics: Numerics,
     pub material: MaterialParams,
-    pub column: Column,
-    pub domain: Domain,
+    /// A tank case: the soil column ...
+    #[serde(default)]
+    pub column: Option<Column>,
+    /// ... and its tank.
+    #[serde(default)]
+    pub domain: Option<Domain>,
+    /// A field case: the terrain ...
+    #[serde(default)]
+    pub terrain: Option<site::Terrain>,
+    /// ... and the mass released on it.
+    #[serde(default)]
+    pub release: Option<site::Release>,
     #[serde(default)]
     pub boundary: BoundarySettings,
     #[serde(default)]
@@ -109,6 +120,18 @@ pub struct Numerics {
     /// downslope along the floor, z normal to it), see `Case::gravity`.
     #[serde(default)]
     pub slope_angle: Real,
+    /// Floor of a particle's density as a fraction of its material's bulk
+    /// density. The continuity equation lets the density of a particle that
+    /// loses its neighbours (spray, a sheet one particle thick) fall without
+    /// bound, to zero and below; a granular mass cannot dilate past its
+    /// loosest packing. Reached in field cases only, never in the
+    /// laboratory cases (where densities stay within a few per cent).
+    #[serde(default = "default_min_density_ratio")]
+    pub min_density_ratio: Real,
+}
+
+fn default_min_density_ratio() -> Real {
+    0.5
 }
 
 fn default_gravity() -> Real {
@@ -123,6 +146,7 @@ impl Default for Numerics {
             dp_fit: None,
             gravity: default_gravity(),
             slope_angle: 0.0,
+            min_density_ratio: default_min_density_ratio(),
         }
     }
 }
@@ -218,6 +242,7 @@ impl Stage {
             dilatancy_angle: self.dilatancy_angle.unwrap_or(m.dilatancy_angle),
             viscosity_alpha: self.viscosity_alpha.unwrap_or(m.viscosity_alpha),
             mu_i: m.mu_i.clone(),
+            friction_law: m.friction_law,
         }
     }
 }
@@ -232,7 +257,7 @@ pub enum FrameFormat {
     None,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, Default)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OutputSettings {
     #[serde(default)]
@@ -244,6 +269,48 @@ pub struct OutputSettings {
     /// `field_<t>.csv` and `field_<t>.png`, s.
     #[serde(default)]
     pub field_times: Vec<Real>,
+    /// Field cases: the flow depth above which a cell counts as reached (and
+    /// as deposit at the end), m.
+    #[serde(default = "default_depth_threshold")]
+    pub depth_threshold: Real,
+    /// The mean speed below which the flow counts as at rest (and a particle
+    /// as not moving in `series.csv`), m/s.
+    #[serde(default = "default_rest_speed")]
+    pub rest_speed: Real,
+    /// Field cases: points whose arrival time, maximum depth and speed go
+    /// into summary.json.
+    #[serde(default)]
+    pub gauges: Vec<Gauge>,
+}
+
+/// A named point of the map (x, y in the terrain's coordinates; y ignored in 2D).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Gauge {
+    pub name: String,
+    pub x: Real,
+    #[serde(default)]
+    pub y: Real,
+}
+
+fn default_depth_threshold() -> Real {
+    0.5
+}
+fn default_rest_speed() -> Real {
+    0.1
+}
+
+impl Default for OutputSettings {
+    fn default() -> Self {
+        Self {
+            frames: FrameFormat::default(),
+            profile_times: Vec::new(),
+            field_times: Vec::new(),
+            depth_threshold: default_depth_threshold(),
+            rest_speed: default_rest_speed(),
+            gauges: Vec::new(),
+        }
+    }
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -300,7 +367,23 @@ impl Case {
 
     /// The period along x of a periodic domain.
     pub fn period(&self) -> Option<Real> {
-        self.domain.periodic.then_some(self.domain.length)
+        let d = self.domain.as_ref()?;
+        d.periodic.then_some(d.length)
+    }
+
+    /// The soil column of a tank case.
+    pub fn column(&self) -> &Column {
+        self.column.as_ref().expect("a tank case (validated)")
+    }
+
+    /// The tank of a tank case.
+    pub fn domain(&self) -> &Domain {
+        self.domain.as_ref().expect("a tank case (validated)")
+    }
+
+    /// Whether the case is a field case (terrain and release) rather than a tank.
+    pub fn is_field(&self) -> bool {
+        self.terrain.is_some()
     }
 
     /// Times at which the run must stop exactly for an output, sorted.
@@ -378,12 +461,19 @@ impl Case {
         self.boundary
             .layers
             .get_or_insert((support - 1e-9).ceil() as usize);
-        self.domain.height.get_or_insert(self.column.height);
-        if self.dimension == 3 {
-            let c = self.boundary.condition;
-            self.boundary.side_walls.get_or_insert(c);
-            let w = self.column.width.unwrap_or(0.0);
-            self.domain.width.get_or_insert(w);
+        if let (Some(column), Some(domain)) = (&self.column, &mut self.domain) {
+            domain.height.get_or_insert(column.height);
+            if self.dimension == 3 {
+                let c = self.boundary.condition;
+                self.boundary.side_walls.get_or_insert(c);
+                domain.width.get_or_insert(column.width.unwrap_or(0.0));
+            }
+        }
+        if let Some(t) = &mut self.terrain {
+            t.resolve(case_dir);
+        }
+        if let Some(r) = &mut self.release {
+            r.resolve(case_dir);
         }
         let phi = self.material.friction_angle.to_radians();
         self.initial_stress.k0.get_or_insert(1.0 - phi.sin());
@@ -430,6 +520,11 @@ impl Case {
                 Range::ClosedOpen(0.0, 60.0),
             ),
             (
+                "numerics.min_density_ratio",
+                self.numerics.min_density_ratio,
+                Range::Closed(0.0, 1.0),
+            ),
+            (
                 "numerics.artificial_stress.epsilon",
                 self.numerics.artificial_stress.epsilon,
                 Range::NonNegative,
@@ -438,13 +533,6 @@ impl Case {
                 "numerics.artificial_stress.n",
                 self.numerics.artificial_stress.n,
                 Range::Positive,
-            ),
-            ("column.length", self.column.length, Range::Positive),
-            ("column.height", self.column.height, Range::Positive),
-            (
-                "domain.length",
-                self.domain.length,
-                Range::AtLeast(self.column.length),
             ),
         ]
         .into_iter()
@@ -463,6 +551,16 @@ impl Case {
         for (prefix, m) in &staged {
             checks.extend(material_checks(prefix, m));
         }
+        checks.push((
+            "output.depth_threshold".into(),
+            self.output.depth_threshold,
+            Range::Positive,
+        ));
+        checks.push((
+            "output.rest_speed".into(),
+            self.output.rest_speed,
+            Range::Positive,
+        ));
         for (key, times) in [
             ("output.profile_times", &self.output.profile_times),
             ("output.field_times", &self.output.field_times),
@@ -473,9 +571,6 @@ impl Case {
                 checks.push((format!("{key}[{k}]"), t, Range::Positive));
             }
         }
-        if let Some(h) = self.domain.height {
-            checks.push(("domain.height".into(), h, Range::Positive));
-        }
         if let Some(r) = &self.reference {
             checks.push((
                 "reference.moved_threshold".into(),
@@ -483,38 +578,30 @@ impl Case {
                 Range::Positive,
             ));
         }
-        match self.dimension {
-            2 => {
-                if self.column.width.is_some() || self.domain.width.is_some() {
-                    return Err(
-                        "key `column.width` / `domain.width`: only for dimension = 3".into(),
-                    );
-                }
-                if self.boundary.side_walls.is_some() {
-                    return Err("key `boundary.side_walls`: only for dimension = 3".into());
-                }
+        if !matches!(self.dimension, 2 | 3) {
+            return Err(format!(
+                "key `dimension` = {}: expected 2 or 3",
+                self.dimension
+            ));
+        }
+        if self.dimension == 2 && self.boundary.side_walls.is_some() {
+            return Err("key `boundary.side_walls`: only for dimension = 3".into());
+        }
+        match (&self.column, &self.domain, &self.terrain, &self.release) {
+            (Some(column), Some(domain), None, None) => {
+                self.validate_tank(column, domain, &mut checks)?
             }
-            3 => {
-                let w = self
-                    .column
-                    .width
-                    .ok_or("key `column.width`: missing, expected the column's extent along y in m for dimension = 3")?;
-                checks.push(("column.width".into(), w, Range::Positive));
-                if let Some(dw) = self.domain.width {
-                    checks.push(("domain.width".into(), dw, Range::AtLeast(w)));
-                }
+            (None, None, Some(terrain), Some(release)) => self.validate_field(terrain, release)?,
+            _ => {
+                return Err(
+                    "expected either [column] and [domain] (a soil column in a tank) or \
+                     [terrain] and [release] (a field case), and not both"
+                        .into(),
+                );
             }
-            d => return Err(format!("key `dimension` = {d}: expected 2 or 3")),
         }
         if let Some(law) = &self.boundary.friction {
-            for (name, value) in law.parameters() {
-                let range = if name == "u_w" {
-                    Range::Positive
-                } else {
-                    Range::NonNegative
-                };
-                checks.push((format!("boundary.friction.{name}"), value, range));
-            }
+            checks.extend(friction_checks("boundary.friction", law));
         }
         for (key, value, range) in checks {
             range.check(&key, value)?;
@@ -526,6 +613,11 @@ impl Case {
             .unwrap_or(DpFit::default_for(self.dimension));
         let materials = std::iter::once(("material".to_string(), self.material.clone()));
         for (prefix, m) in materials.chain(staged) {
+            if m.mu_i.is_some() && m.friction_law.is_some() {
+                return Err(format!(
+                    "key `{prefix}.friction_law`: given with `{prefix}.mu_i`, expected one of them"
+                ));
+            }
             if let Some(r) = &m.mu_i {
                 let mu_s = MuI::new(r, fit.constants(m.friction_angle, 0.0).0).mu_s;
                 if r.mu_2 <= mu_s {
@@ -537,23 +629,61 @@ impl Case {
                 }
             }
         }
-        if self.domain.periodic {
-            if (self.column.length - self.domain.length).abs() > 1e-12 * self.domain.length {
+        Ok(())
+    }
+}
+
+impl Case {
+    /// The tank case's checks: ranges into `checks`, the rest at once.
+    fn validate_tank(
+        &self,
+        column: &Column,
+        domain: &Domain,
+        checks: &mut Vec<(String, Real, Range)>,
+    ) -> Result<(), String> {
+        checks.push(("column.length".into(), column.length, Range::Positive));
+        checks.push(("column.height".into(), column.height, Range::Positive));
+        checks.push((
+            "domain.length".into(),
+            domain.length,
+            Range::AtLeast(column.length),
+        ));
+        if let Some(h) = domain.height {
+            checks.push(("domain.height".into(), h, Range::Positive));
+        }
+        if self.dimension == 2 {
+            if column.width.is_some() || domain.width.is_some() {
+                return Err("key `column.width` / `domain.width`: only for dimension = 3".into());
+            }
+        } else {
+            let w = column.width.ok_or(
+                "key `column.width`: missing, expected the column's extent along y in m for dimension = 3",
+            )?;
+            checks.push(("column.width".into(), w, Range::Positive));
+            if let Some(dw) = domain.width {
+                checks.push(("domain.width".into(), dw, Range::AtLeast(w)));
+            }
+        }
+        for (key, value, range) in checks.drain(..) {
+            range.check(&key, value)?;
+        }
+        if domain.periodic {
+            if (column.length - domain.length).abs() > 1e-12 * domain.length {
                 return Err(format!(
                     "key `column.length` = {}: expected domain.length = {} for a periodic domain",
-                    self.column.length, self.domain.length
+                    column.length, domain.length
                 ));
             }
             let support = 2.0 * self.resolution.h_over_dx * self.resolution.dx;
-            if self.domain.length < 3.0 * support {
+            if domain.length < 3.0 * support {
                 return Err(format!(
                     "key `domain.length` = {}: expected at least three kernel supports ({}) for a periodic domain",
-                    self.domain.length,
+                    domain.length,
                     3.0 * support
                 ));
             }
         }
-        if self.column.length < self.resolution.dx || self.column.height < self.resolution.dx {
+        if column.length < self.resolution.dx || column.height < self.resolution.dx {
             return Err(format!(
                 "key `resolution.dx` = {}: expected at most the column's length and height",
                 self.resolution.dx
@@ -563,13 +693,9 @@ impl Case {
         // lattice of the tank with its boundary layers (an over-estimate).
         let dx = self.resolution.dx;
         let pad = 2.0 * (2.0 * self.resolution.h_over_dx).ceil() * dx;
-        let w = self.domain.width.or(self.column.width).unwrap_or(dx);
-        let h = self
-            .domain
-            .height
-            .unwrap_or(self.column.height)
-            .max(self.column.height);
-        let mut cells = (self.domain.length + pad) / dx * (h + pad) / dx;
+        let w = domain.width.or(column.width).unwrap_or(dx);
+        let h = domain.height.unwrap_or(column.height).max(column.height);
+        let mut cells = (domain.length + pad) / dx * (h + pad) / dx;
         if self.dimension == 3 {
             cells *= (w + pad) / dx;
         }
@@ -581,9 +707,27 @@ impl Case {
         }
         Ok(())
     }
-}
 
-impl Case {
+    /// The field case's checks (the files are read when the site is built).
+    fn validate_field(
+        &self,
+        terrain: &site::Terrain,
+        release: &site::Release,
+    ) -> Result<(), String> {
+        terrain.validate(self.dimension)?;
+        release.validate(terrain, self.dimension)?;
+        if self.numerics.slope_angle != 0.0 {
+            return Err(format!(
+                "key `numerics.slope_angle` = {}: expected 0 for a field case (the terrain carries the slope)",
+                self.numerics.slope_angle
+            ));
+        }
+        if self.boundary.side_walls.is_some() {
+            return Err("key `boundary.side_walls`: only for a tank case".into());
+        }
+        Ok(())
+    }
+
     /// A friction law is given exactly when some wall has the friction condition.
     fn check_friction(&self) -> Result<(), String> {
         let b = &self.boundary;
@@ -601,6 +745,21 @@ impl Case {
             _ => Ok(()),
         }
     }
+}
+
+/// The parameters of a friction law: every one >= 0, the speed scale > 0.
+fn friction_checks(prefix: &str, law: &FrictionLaw) -> Vec<(String, Real, Range)> {
+    law.parameters()
+        .into_iter()
+        .map(|(name, value)| {
+            let range = if name == "u_w" {
+                Range::Positive
+            } else {
+                Range::NonNegative
+            };
+            (format!("{prefix}.{name}"), value, range)
+        })
+        .collect()
 }
 
 fn material_checks(prefix: &str, m: &MaterialParams) -> Vec<(String, Real, Range)> {
@@ -627,6 +786,11 @@ fn material_checks(prefix: &str, m: &MaterialParams) -> Vec<(String, Real, Range
         (k("viscosity_alpha"), m.viscosity_alpha, Range::NonNegative),
     ]
     .into_iter()
+    .chain(
+        m.friction_law
+            .iter()
+            .flat_map(|law| friction_checks(&format!("{prefix}.friction_law"), law)),
+    )
     .chain(m.mu_i.iter().flat_map(|r| {
         [
             (k("mu_i.mu_2"), r.mu_2, Range::Positive),

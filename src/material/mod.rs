@@ -11,6 +11,7 @@ pub mod mu_i;
 
 pub use mu_i::{MuI, MuIParams};
 
+use crate::boundary::FrictionLaw;
 use crate::space::{Real, Tensor3};
 use serde::{Deserialize, Serialize};
 
@@ -74,6 +75,12 @@ pub struct MaterialParams {
     /// The mu(I) rheology, in place of (or beside) the artificial viscosity.
     #[serde(default)]
     pub mu_i: Option<MuIParams>,
+    /// A velocity-weakening internal friction: at each particle `tan phi =
+    /// mu(|v|)` by this law (`boundary::FrictionLaw`), the particle's speed
+    /// standing for the sliding speed; `friction_angle` then sets only the
+    /// initial stress's K0.
+    #[serde(default)]
+    pub friction_law: Option<FrictionLaw>,
 }
 
 /// The derived constants of one material, ready for the hot loop.
@@ -91,6 +98,8 @@ pub struct DruckerPrager {
     pub sound_speed: Real,
     pub viscosity_alpha: Real,
     pub mu_i: Option<MuI>,
+    /// With a velocity-weakening friction: the law, and what refits the cone.
+    pub friction_law: Option<(FrictionLaw, DpFit, Real)>,
 }
 
 impl DruckerPrager {
@@ -109,6 +118,25 @@ impl DruckerPrager {
             sound_speed: ((4.0 * shear / 3.0 + bulk) / p.density).sqrt(),
             viscosity_alpha: p.viscosity_alpha,
             mu_i: p.mu_i.as_ref().map(|m| MuI::new(m, alpha_phi)),
+            friction_law: p.friction_law.map(|law| (law, fit, p.cohesion)),
+        }
+    }
+
+    /// The material of a particle moving at `speed`: itself, or with a
+    /// velocity-weakening friction the cone of `phi = atan mu(speed)`.
+    #[inline]
+    pub fn at_speed(&self, speed: Real) -> DruckerPrager {
+        match self.friction_law {
+            None => *self,
+            Some((law, fit, cohesion)) => {
+                let phi = law.mu(speed).atan().to_degrees();
+                let (alpha_phi, k_c) = fit.constants(phi, cohesion);
+                DruckerPrager {
+                    alpha_phi,
+                    k_c,
+                    ..*self
+                }
+            }
         }
     }
 
@@ -195,6 +223,7 @@ mod tests {
                 dilatancy_angle: 0.0,
                 viscosity_alpha: 0.1,
                 mu_i: None,
+                friction_law: None,
             },
             DpFit::PlaneStrain,
         )

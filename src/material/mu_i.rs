@@ -112,6 +112,7 @@ mod tests {
             dilatancy_angle: 0.0,
             viscosity_alpha: 0.0,
             mu_i: None,
+            friction_law: None,
         };
         params.mu_i = Some(MuIParams {
             mu_2: 0.64,

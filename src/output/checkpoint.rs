@@ -1,11 +1,12 @@
 //! Checkpoints: everything a run needs to continue bit-identically (the
 //! resolved case with its stages applied so far, the soil state, the clock,
 //! and the output bookkeeping), as `checkpoint.bin` in the run folder:
-//! the magic `TALUSCK3`, one byte for the dimension, then the state encoded
+//! the magic `TALUSCK4`, one byte for the dimension, then the state encoded
 //! by postcard (serde). Written atomically.
 
 use super::atomic_write;
 use super::csv::SeriesRow;
+use super::hazard::HazardMaps;
 use crate::case::Case;
 use crate::measure::Profile;
 use crate::particles::Soil;
@@ -13,11 +14,14 @@ use crate::space::Real;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-const MAGIC: &[u8; 8] = b"TALUSCK3";
+const MAGIC: &[u8; 8] = b"TALUSCK4";
 pub const FILE: &str = "checkpoint.bin";
 
 #[derive(Serialize, Deserialize)]
 pub struct Checkpoint<const D: usize> {
+    /// As JSON inside the postcard payload: the case has internally tagged
+    /// enums (friction laws), which postcard cannot decode.
+    #[serde(with = "json")]
     pub case: Case,
     pub soil: Soil<D>,
     pub time: Real,
@@ -28,6 +32,10 @@ pub struct Checkpoint<const D: usize> {
     pub frames: Vec<(Real, String)>,
     pub series: Vec<SeriesRow>,
     pub profiles: Vec<(Real, Profile)>,
+    /// A field case's hazard maps so far.
+    pub hazard: Option<HazardMaps>,
+    /// Volume of the soil that left the terrain so far.
+    pub lost_volume: Real,
     /// Wall seconds of all earlier segments of the run.
     pub wall_seconds: Real,
 }
@@ -44,6 +52,23 @@ impl<const D: usize> Checkpoint<D> {
 
     pub fn decode(payload: &[u8]) -> Result<Self, String> {
         postcard::from_bytes(payload).map_err(|e| format!("corrupt checkpoint: {e}"))
+    }
+}
+
+/// Serde of a value as a JSON string.
+mod json {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer, de::DeserializeOwned};
+
+    pub fn serialize<T: Serialize, S: Serializer>(v: &T, s: S) -> Result<S::Ok, S::Error> {
+        serde_json::to_string(v)
+            .map_err(serde::ser::Error::custom)?
+            .serialize(s)
+    }
+
+    pub fn deserialize<'de, T: DeserializeOwned, D: Deserializer<'de>>(
+        d: D,
+    ) -> Result<T, D::Error> {
+        serde_json::from_str(&String::deserialize(d)?).map_err(serde::de::Error::custom)
     }
 }
 

@@ -36,11 +36,18 @@ pub struct SeriesRow {
     pub dt: Real,
     pub kinetic_energy: Real,
     pub max_speed: Real,
+    /// Tank cases: the front's x; field cases: the largest horizontal
+    /// distance of a soil particle from the top of the source.
     pub front: Real,
+    /// Tank cases only (NaN, written empty, for field cases).
     pub height_at_wall: Real,
+    pub mean_speed: Real,
+    /// Volume of the soil moving faster than `output.rest_speed`, m^3 (m^2 in 2D).
+    pub moving_volume: Real,
 }
 
-pub const SERIES_HEADER: &str = "t,step,dt,kinetic_energy,max_speed,front,height_at_wall";
+pub const SERIES_HEADER: &str =
+    "t,step,dt,kinetic_energy,max_speed,front,height_at_wall,mean_speed,moving_volume";
 
 pub fn write_series(path: &Path, rows: &[SeriesRow]) -> std::io::Result<()> {
     atomic_write(path, |w| {
@@ -48,8 +55,20 @@ pub fn write_series(path: &Path, rows: &[SeriesRow]) -> std::io::Result<()> {
         for r in rows {
             writeln!(
                 w,
-                "{},{},{:e},{:e},{:e},{},{}",
-                r.t, r.step, r.dt, r.kinetic_energy, r.max_speed, r.front, r.height_at_wall
+                "{},{},{:e},{:e},{:e},{},{},{:e},{:e}",
+                r.t,
+                r.step,
+                r.dt,
+                r.kinetic_energy,
+                r.max_speed,
+                r.front,
+                if r.height_at_wall.is_nan() {
+                    String::new()
+                } else {
+                    r.height_at_wall.to_string()
+                },
+                r.mean_speed,
+                r.moving_volume
             )?;
         }
         Ok(())

@@ -5,6 +5,7 @@
 
 pub mod checkpoint;
 pub mod csv;
+pub mod hazard;
 pub mod plot;
 pub mod summary;
 pub mod vtk;

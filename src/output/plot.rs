@@ -5,6 +5,7 @@
 
 use crate::measure::{Profile, VelocityField};
 use crate::space::Real;
+use crate::terrain::raster::Raster;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::Path;
@@ -331,6 +332,200 @@ pub fn write_field_png(path: &Path, title: &str, field: &VelocityField) -> Resul
                 }))
                 .map_err(|e| e.to_string())?;
         }
+        root.present().map_err(|e| e.to_string())?;
+    }
+    std::fs::rename(&tmp, path).map_err(|e| e.to_string())
+}
+
+/// A sequential colour map (dark blue through green to yellow, after
+/// viridis), `s` in [0, 1].
+fn sequential(s: Real) -> RGBColor {
+    const STOPS: [(u8, u8, u8); 5] = [
+        (68, 1, 84),
+        (59, 82, 139),
+        (33, 145, 140),
+        (94, 201, 98),
+        (253, 231, 37),
+    ];
+    let t = s.clamp(0.0, 1.0) * (STOPS.len() - 1) as Real;
+    let k = (t.floor() as usize).min(STOPS.len() - 2);
+    let f = t - k as Real;
+    let mix = |a: u8, b: u8| (a as Real + (b as Real - a as Real) * f).round() as u8;
+    let (a, b) = (STOPS[k], STOPS[k + 1]);
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// Hillshade of a height raster in [0, 1]: Lambertian shading under a sun
+/// from the north-west (azimuth 315 degrees) 45 degrees high, the slope from
+/// central differences (one-sided at edges and no data).
+pub fn hillshade(ground: &Raster) -> Vec<Real> {
+    let (nr, nc, cell) = (ground.nrows, ground.ncols, ground.cell);
+    let z = |r: isize, c: isize| -> Option<Real> {
+        if r < 0 || c < 0 || r >= nr as isize || c >= nc as isize {
+            return None;
+        }
+        let v = ground.get(r as usize, c as usize);
+        v.is_finite().then_some(v)
+    };
+    let diff = |a: Option<Real>, mid: Real, b: Option<Real>| match (a, b) {
+        (Some(a), Some(b)) => (b - a) / (2.0 * cell),
+        (None, Some(b)) => (b - mid) / cell,
+        (Some(a), None) => (mid - a) / cell,
+        (None, None) => 0.0,
+    };
+    let (az, alt) = ((315.0 as Real).to_radians(), (45.0 as Real).to_radians());
+    let sun = [az.sin() * alt.cos(), az.cos() * alt.cos(), alt.sin()];
+    let mut shade = vec![Real::NAN; nr * nc];
+    for r in 0..nr as isize {
+        for c in 0..nc as isize {
+            let Some(mid) = z(r, c) else { continue };
+            let gx = diff(z(r, c - 1), mid, z(r, c + 1));
+            // Rows run from the north: north is row - 1.
+            let gy = diff(z(r + 1, c), mid, z(r - 1, c));
+            let n = [-gx, -gy, 1.0];
+            let len = (n[0] * n[0] + n[1] * n[1] + 1.0).sqrt();
+            let lit = (n[0] * sun[0] + n[1] * sun[1] + n[2] * sun[2]) / len;
+            shade[r as usize * nc + c as usize] = lit.clamp(0.0, 1.0);
+        }
+    }
+    shade
+}
+
+/// A round length near `target` (1, 2 or 5 times a power of ten).
+fn round_length(target: Real) -> Real {
+    let p = 10.0_f64.powf(target.log10().floor());
+    [5.0, 2.0, 1.0]
+        .into_iter()
+        .map(|m| m * p)
+        .find(|&l| l <= target)
+        .unwrap_or(p)
+}
+
+/// A map of `values` (a raster's cells, NaN where nothing is drawn) over the
+/// hillshade of `ground`, with a colour legend in `unit` and a scale bar;
+/// map coordinates on the axes.
+pub fn write_map_png(
+    path: &Path,
+    title: &str,
+    ground: &Raster,
+    values: &[Real],
+    unit: &str,
+) -> Result<(), String> {
+    register_font();
+    let cell = ground.cell;
+    let (w_m, h_m) = (ground.ncols as Real * cell, ground.nrows as Real * cell);
+    let x_range = ground.x0..ground.x0 + w_m;
+    let y_range = ground.y0..ground.y0 + h_m;
+    let map_w = 800u32;
+    let map_h = ((map_w as Real * h_m / w_m) as u32).clamp(200, 1400);
+    let (lo, hi) = values
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((Real::INFINITY, Real::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let (lo, hi) = if lo.is_finite() {
+        (lo, hi.max(lo + 1e-12))
+    } else {
+        (0.0, 1.0)
+    };
+    let shade = hillshade(ground);
+    let tmp = path.with_extension("tmp.png");
+    {
+        let root = BitMapBackend::new(&tmp, (map_w + 260, map_h + 110)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let root = root
+            .titled(title, ("sans-serif", 24))
+            .map_err(|e| e.to_string())?;
+        let (map, bar) = root.split_horizontally(map_w + 110);
+        let mut chart = ChartBuilder::on(&map)
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(90)
+            .build_cartesian_2d(x_range.clone(), y_range.clone())
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("x (m)")
+            .y_desc("y (m)")
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series((0..ground.nrows * ground.ncols).map(|k| {
+                let (row, col) = (k / ground.ncols, k % ground.ncols);
+                let grey = shade[k];
+                let (x, y) = ground.centre(row, col);
+                let base = if grey.is_finite() {
+                    let g = (60.0 + 195.0 * grey) as u8;
+                    RGBColor(g, g, g)
+                } else {
+                    WHITE
+                };
+                let colour = if values[k].is_finite() {
+                    let c = sequential((values[k] - lo) / (hi - lo));
+                    let blend = |a: u8, b: u8| ((a as Real) * 0.8 + (b as Real) * 0.2) as u8;
+                    RGBColor(blend(c.0, base.0), blend(c.1, base.1), blend(c.2, base.2))
+                } else {
+                    base
+                };
+                let h = 0.5 * cell;
+                Rectangle::new([(x - h, y - h), (x + h, y + h)], colour.filled())
+            }))
+            .map_err(|e| e.to_string())?;
+        // Scale bar, lower left.
+        let length = round_length(0.25 * w_m);
+        let (x0, y0) = (ground.x0 + 0.05 * w_m, ground.y0 + 0.05 * h_m);
+        chart
+            .draw_series([Rectangle::new(
+                [
+                    (x0 - 0.01 * w_m, y0 - 0.02 * h_m),
+                    (x0 + length + 0.01 * w_m, y0 + 0.07 * h_m),
+                ],
+                WHITE.mix(0.8).filled(),
+            )])
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series([PathElement::new(
+                vec![(x0, y0), (x0 + length, y0)],
+                BLACK.stroke_width(4),
+            )])
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series([Text::new(
+                format!("{length} m"),
+                (x0, y0 + 0.055 * h_m),
+                ("sans-serif", 16),
+            )])
+            .map_err(|e| e.to_string())?;
+        let mut scale = ChartBuilder::on(&bar)
+            .caption(unit, ("sans-serif", 18))
+            .margin_top(30)
+            .margin_bottom(60)
+            .margin_right(10)
+            .margin_left(10)
+            .right_y_label_area_size(90)
+            .build_cartesian_2d(0.0..1.0, lo..hi)
+            .map_err(|e| e.to_string())?;
+        scale
+            .configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        let steps = 100;
+        scale
+            .draw_series((0..steps).map(|k| {
+                let a = lo + (hi - lo) * k as Real / steps as Real;
+                let b = a + (hi - lo) / steps as Real;
+                Rectangle::new(
+                    [(0.0, a), (1.0, b)],
+                    sequential((0.5 * (a + b) - lo) / (hi - lo)).filled(),
+                )
+            }))
+            .map_err(|e| e.to_string())?;
         root.present().map_err(|e| e.to_string())?;
     }
     std::fs::rename(&tmp, path).map_err(|e| e.to_string())

@@ -1,6 +1,7 @@
 //! `summary.json`: what ran, how fast, how it ended, and its headline results.
 
 use super::atomic_write;
+use super::hazard::FieldResults;
 use crate::case::Case;
 use crate::measure::{Headline, Profile};
 use crate::space::Real;
@@ -47,7 +48,12 @@ pub struct Summary {
     pub diagnosis: Option<String>,
     pub smoothing_length_m: Real,
     pub last_dt_s: Real,
-    pub headline: Headline,
+    /// Tank cases: front, height at the wall, errors against the reference.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub headline: Option<Headline>,
+    /// Field cases: runout, H/L, areas, volumes, time to rest, gauges.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub field: Option<FieldResults>,
     /// The free surface at each of `output.profile_times` (heights in profiles.csv).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub profiles: Vec<TimedProfile>,

@@ -10,40 +10,18 @@
 //! resolved to a spacing (a staircase of steps dx high at most, smoothed by
 //! the kernel). Each particle's normal is the surface normal above it.
 
-use super::raster::Raster;
+use super::field::{Field, normal};
 use crate::particles::Walls;
 use crate::physics::WallCondition;
 use crate::space::{Real, Vector};
 
-/// The surface: height and unit upward normal at a plan position (the last
-/// component of the argument is ignored), or None where there is no terrain.
-pub trait Surface<const D: usize> {
-    fn at(&self, plan: &Vector<D>) -> Option<(Real, Vector<D>)>;
-}
-
-/// A DEM in map coordinates (x east, y north, z up): the bilinear height and
-/// the normal of the central-difference gradient over one cell.
-impl Surface<3> for Raster {
-    fn at(&self, plan: &Vector<3>) -> Option<(Real, Vector<3>)> {
-        let (x, y) = (plan[0], plan[1]);
-        let z = self.sample(x, y)?;
-        let h = 0.5 * self.cell;
-        let slope = |a: Option<Real>, b: Option<Real>, span: Real| match (a, b) {
-            (Some(a), Some(b)) => (b - a) / span,
-            (None, Some(b)) => (b - z) / (0.5 * span),
-            (Some(a), None) => (z - a) / (0.5 * span),
-            (None, None) => 0.0,
-        };
-        let gx = slope(self.sample(x - h, y), self.sample(x + h, y), 2.0 * h);
-        let gy = slope(self.sample(x, y - h), self.sample(x, y + h), 2.0 * h);
-        Some((z, Vector::<3>::new(-gx, -gy, 1.0).normalize()))
-    }
-}
-
-/// Boundary particles under `surface` over the plan box `[lo, hi]` (axes
-/// before the last; the last components are ignored), `layers` deep.
+/// Boundary particles under the surface `z = surface(plan)` over the plan
+/// box `[lo, hi]` (axes before the last; the last components are ignored),
+/// `layers` deep; the normals from central differences over `step` (half
+/// a DEM cell: the slope of the cell the point is in).
 pub fn below<const D: usize>(
-    surface: &impl Surface<D>,
+    surface: &impl Field<D>,
+    step: Real,
     lo: &Vector<D>,
     hi: &Vector<D>,
     dx: Real,
@@ -55,36 +33,54 @@ pub fn below<const D: usize>(
         ..Default::default()
     };
     let up = D - 1;
+    plan_lattice(lo, hi, dx, |plan| {
+        let Some(height) = surface.at(&plan) else {
+            return;
+        };
+        let normal = normal(surface, &plan, step);
+        let depth = layers as Real * dx / normal[up].max(1e-3);
+        // Lattice levels (j + 1/2) dx from the highest strictly under the
+        // surface down.
+        let mut level = (height / dx - 0.5).ceil() - 1.0;
+        while (level + 0.5) * dx > height - depth {
+            let mut x = plan;
+            x[up] = (level + 0.5) * dx;
+            walls.x.push(x);
+            walls.normal.push(normal);
+            walls.condition.push(condition);
+            level -= 1.0;
+        }
+    });
+    walls
+}
+
+/// Calls `f` at the plan points `lo + (k + 1/2) dx` of the lattice over the
+/// plan box `[lo, hi]` (axes before the last; the last component of each
+/// point is 0), the first axis fastest.
+pub fn plan_lattice<const D: usize>(
+    lo: &Vector<D>,
+    hi: &Vector<D>,
+    dx: Real,
+    mut f: impl FnMut(Vector<D>),
+) {
+    let up = D - 1;
     let counts: Vec<usize> = (0..up)
         .map(|a| ((hi[a] - lo[a]) / dx).floor().max(0.0) as usize)
         .collect();
-    let mut k = vec![0usize; up];
     if counts.contains(&0) {
-        return walls;
+        return;
     }
+    let mut k = vec![0usize; up];
     loop {
         let mut plan = Vector::<D>::zeros();
         for a in 0..up {
             plan[a] = lo[a] + (k[a] as Real + 0.5) * dx;
         }
-        if let Some((height, normal)) = surface.at(&plan) {
-            let depth = layers as Real * dx / normal[up].max(1e-3);
-            // Lattice levels (j + 1/2) dx from the highest strictly under the
-            // surface down.
-            let mut level = (height / dx - 0.5).ceil() - 1.0;
-            while (level + 0.5) * dx > height - depth {
-                let mut x = plan;
-                x[up] = (level + 0.5) * dx;
-                walls.x.push(x);
-                walls.normal.push(normal);
-                walls.condition.push(condition);
-                level -= 1.0;
-            }
-        }
+        f(plan);
         let mut a = 0;
         loop {
             if a == up {
-                return walls;
+                return;
             }
             k[a] += 1;
             if k[a] < counts[a] {
@@ -99,6 +95,8 @@ pub fn below<const D: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::terrain::field::Bilinear;
+    use crate::terrain::raster::Raster;
 
     /// A plane `z = z0 + s . x` (s the slope along each plan axis).
     struct Plane<const D: usize> {
@@ -106,13 +104,19 @@ mod tests {
         slope: Vector<D>,
     }
 
-    impl<const D: usize> Surface<D> for Plane<D> {
-        fn at(&self, plan: &Vector<D>) -> Option<(Real, Vector<D>)> {
-            let mut n = -self.slope;
-            n[D - 1] = 1.0;
+    impl<const D: usize> Field<D> for Plane<D> {
+        fn at(&self, plan: &Vector<D>) -> Option<Real> {
             let mut p = *plan;
             p[D - 1] = 0.0;
-            Some((self.z0 + self.slope.dot(&p), n.normalize()))
+            Some(self.z0 + self.slope.dot(&p))
+        }
+    }
+
+    impl<const D: usize> Plane<D> {
+        fn normal(&self) -> Vector<D> {
+            let mut n = -self.slope;
+            n[D - 1] = 1.0;
+            n.normalize()
         }
     }
 
@@ -124,8 +128,8 @@ mod tests {
         let plane = Plane { z0: 1.23, slope };
         let lo = Vector::<D>::zeros();
         let hi = Vector::<D>::repeat(2.0);
-        let walls = below(&plane, &lo, &hi, dx, layers, WallCondition::NoSlip);
-        let (_, normal) = plane.at(&lo).unwrap();
+        let walls = below(&plane, dx, &lo, &hi, dx, layers, WallCondition::NoSlip);
+        let normal = plane.normal();
         let columns = 20usize.pow(D as u32 - 1);
         let cos = normal[D - 1];
         let per_column = walls.len() as Real / columns as Real;
@@ -135,7 +139,7 @@ mod tests {
             "{per_column}"
         );
         for (x, n) in walls.x.iter().zip(&walls.normal) {
-            let (h, _) = plane.at(x).unwrap();
+            let h = plane.at(x).unwrap();
             let depth_along_normal = (h - x[D - 1]) * cos;
             assert!(x[D - 1] < h, "{x:?} not under the surface {h}");
             assert!(
@@ -147,12 +151,12 @@ mod tests {
                 (level - level.round()).abs() < 1e-9,
                 "{x:?} off the lattice"
             );
-            assert_eq!(n, &normal);
+            assert!((n - normal).norm() < 1e-12);
         }
         // The normal layer is filled: every lattice point within layers dx
         // - dx of the surface, along the normal, is there.
         let inside = |x: &Vector<D>| {
-            let (h, _) = plane.at(x).unwrap();
+            let h = plane.at(x).unwrap();
             x[D - 1] < h - 1e-9 && (h - x[D - 1]) * cos <= (layers as Real - 1.0) * dx
         };
         let first_column: Vec<&Vector<D>> = walls
@@ -160,7 +164,7 @@ mod tests {
             .iter()
             .filter(|x| (0..D - 1).all(|a| (x[a] - 0.5 * dx).abs() < 1e-9))
             .collect();
-        let (h, _) = plane.at(first_column[0]).unwrap();
+        let h = plane.at(first_column[0]).unwrap();
         let mut probe = *first_column[0];
         for level in 0..((h / dx) as usize + 1) {
             probe[D - 1] = (level as Real + 0.5) * dx;
@@ -206,13 +210,20 @@ mod tests {
         let expected = Vector::<3>::new(-0.3, 0.6, 1.0).normalize();
         // Points a cell inside the edge (the outer half cell samples flat).
         for (x, y) in [(1045.0, 2033.0), (1031.0, 2069.0), (1089.0, 2021.0)] {
-            let (z, n) = dem.at(&Vector::<3>::new(x, y, 0.0)).unwrap();
+            let p = Vector::<3>::new(x, y, 0.0);
+            let z = Bilinear(&dem).at(&p).unwrap();
+            let n = normal(&Bilinear(&dem), &p, 0.5 * dem.cell);
             assert!((z - plane(x, y)).abs() < 1e-9);
             assert!((n - expected).norm() < 1e-9, "{n:?} at ({x}, {y})");
         }
-        assert!(dem.at(&Vector::<3>::new(990.0, 2033.0, 0.0)).is_none());
+        assert!(
+            Bilinear(&dem)
+                .at(&Vector::<3>::new(990.0, 2033.0, 0.0))
+                .is_none()
+        );
         let walls = below(
-            &dem,
+            &Bilinear(&dem),
+            10.0,
             &Vector::<3>::new(1000.0, 2000.0, 0.0),
             &Vector::<3>::new(1120.0, 2100.0, 0.0),
             10.0,
@@ -230,14 +241,10 @@ mod tests {
 
     #[test]
     fn no_terrain_no_particles() {
-        struct Nowhere;
-        impl Surface<3> for Nowhere {
-            fn at(&self, _: &Vector<3>) -> Option<(Real, Vector<3>)> {
-                None
-            }
-        }
+        let nowhere = |_: &Vector<3>| None;
         let walls = below(
-            &Nowhere,
+            &nowhere,
+            0.1,
             &Vector::<3>::zeros(),
             &Vector::<3>::repeat(1.0),
             0.1,

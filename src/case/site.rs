@@ -1,0 +1,222 @@
+//! The keys of a field case: the terrain (a DEM, or a longitudinal profile
+//! with a cross-section) and the release mass on it. `terrain::site` builds
+//! the particles from them.
+
+use crate::space::Real;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The ground: a DEM (3D) or a profile (2D; 3D with a cross-section).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Terrain {
+    /// DEM file, ESRI ASCII grid (`.asc`) or GeoTIFF (`.tif`, `.tiff`):
+    /// heights in m over map coordinates in m, z up (3D only).
+    #[serde(default)]
+    pub dem: Option<PathBuf>,
+    /// Longitudinal profile `[[x, z], ...]`, x increasing, m: the height along x.
+    #[serde(default)]
+    pub profile: Option<Vec<[Real; 2]>>,
+    /// 3D profile terrains: the height added across y, `[[y, dz], ...]`, y
+    /// increasing (its y range is the terrain's width).
+    #[serde(default)]
+    pub cross_section: Option<Vec<[Real; 2]>>,
+}
+
+/// The mass released at t = 0, between the surface it slides on (the bed)
+/// and its top. Exactly one of `thickness`, `thickness_profile`, `depth`,
+/// `uniform_depth`, `after`.
+#[derive(Clone, Debug, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Release {
+    /// Raster of the mass's vertical thickness, m, placed on the terrain.
+    #[serde(default)]
+    pub thickness: Option<PathBuf>,
+    /// Profile terrains: the vertical thickness along x, `[[x, t], ...]`, m,
+    /// placed on the terrain.
+    #[serde(default)]
+    pub thickness_profile: Option<Vec<[Real; 2]>>,
+    /// Raster of the depth of the mass below the terrain's surface, m (the
+    /// mass is cut out of the DEM). A raster of elevation change (every value
+    /// <= 0, as from a post- minus pre-event DEM) is read as minus the depth.
+    #[serde(default)]
+    pub depth: Option<PathBuf>,
+    /// A depth below the terrain's surface, m, the same inside all of `polygon`.
+    #[serde(default)]
+    pub uniform_depth: Option<Real>,
+    /// Raster marking the source: cells with a value other than 0 or no
+    /// data. Required with `uniform_depth`; with `depth`, it masks the depth.
+    #[serde(default)]
+    pub polygon: Option<PathBuf>,
+    /// DEM after the failure: the mass is where the terrain's DEM lies above it.
+    #[serde(default)]
+    pub after: Option<PathBuf>,
+    /// 3D profile terrains: the release's extent across y, `[y0, y1]`, m
+    /// (the whole cross-section when absent).
+    #[serde(default)]
+    pub across: Option<[Real; 2]>,
+}
+
+impl Terrain {
+    /// Paths relative to the case file's folder.
+    pub(crate) fn resolve(&mut self, dir: &Path) {
+        resolve(&mut self.dem, dir);
+    }
+
+    pub(crate) fn validate(&self, dimension: usize) -> Result<(), String> {
+        match (&self.dem, &self.profile) {
+            (Some(_), Some(_)) => {
+                return Err(
+                    "key `terrain.dem`: given with `terrain.profile`, expected one of them".into(),
+                );
+            }
+            (None, None) => {
+                return Err(
+                    "key `terrain`: expected `dem` (a DEM file) or `profile` ([[x, z], ...])"
+                        .into(),
+                );
+            }
+            (Some(_), None) if dimension != 3 => {
+                return Err(
+                    "key `terrain.dem`: a DEM needs dimension = 3 (in 2D give `terrain.profile`)"
+                        .into(),
+                );
+            }
+            _ => {}
+        }
+        if let Some(p) = &self.profile {
+            increasing("terrain.profile", p)?;
+        }
+        match (&self.profile, &self.cross_section, dimension) {
+            (Some(_), None, 3) => Err(
+                "key `terrain.cross_section`: missing, expected [[y, dz], ...] (the valley across y) for a 3D profile terrain".into(),
+            ),
+            (_, Some(_), 2) => Err("key `terrain.cross_section`: only for dimension = 3".into()),
+            (None, Some(_), _) => {
+                Err("key `terrain.cross_section`: only with `terrain.profile`".into())
+            }
+            (_, Some(c), _) => increasing("terrain.cross_section", c),
+            _ => Ok(()),
+        }
+    }
+}
+
+impl Release {
+    pub(crate) fn resolve(&mut self, dir: &Path) {
+        for p in [
+            &mut self.thickness,
+            &mut self.depth,
+            &mut self.polygon,
+            &mut self.after,
+        ] {
+            resolve(p, dir);
+        }
+    }
+
+    pub(crate) fn validate(&self, terrain: &Terrain, dimension: usize) -> Result<(), String> {
+        let given: Vec<&str> = [
+            ("thickness", self.thickness.is_some()),
+            ("thickness_profile", self.thickness_profile.is_some()),
+            ("depth", self.depth.is_some()),
+            ("uniform_depth", self.uniform_depth.is_some()),
+            ("after", self.after.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(k, g)| g.then_some(k))
+        .collect();
+        if given.len() != 1 {
+            return Err(format!(
+                "key `release`: expected exactly one of `thickness`, `thickness_profile`, `depth`, \
+                 `uniform_depth`, `after`; got {}",
+                if given.is_empty() {
+                    "none".to_string()
+                } else {
+                    given.join(", ")
+                }
+            ));
+        }
+        let rasters = self.thickness.is_some()
+            || self.depth.is_some()
+            || self.polygon.is_some()
+            || self.after.is_some();
+        if rasters && dimension != 3 {
+            return Err(format!(
+                "key `release.{}`: a raster needs dimension = 3 (in 2D give `release.thickness_profile`)",
+                given[0]
+            ));
+        }
+        if self.uniform_depth.is_some() && self.polygon.is_none() {
+            return Err("key `release.polygon`: missing, expected the raster of the source for `release.uniform_depth`".into());
+        }
+        if self.polygon.is_some() && !(self.depth.is_some() || self.uniform_depth.is_some()) {
+            return Err(
+                "key `release.polygon`: only with `release.depth` or `release.uniform_depth`"
+                    .into(),
+            );
+        }
+        if self.after.is_some() && terrain.dem.is_none() {
+            return Err("key `release.after`: needs `terrain.dem` (the DEM before)".into());
+        }
+        if let Some(d) = self.uniform_depth
+            && !(d > 0.0 && d.is_finite())
+        {
+            return Err(format!(
+                "key `release.uniform_depth` = {d}: expected a number > 0"
+            ));
+        }
+        if let Some(t) = &self.thickness_profile {
+            increasing("release.thickness_profile", t)?;
+            if t.iter().any(|p| p[1] < 0.0) {
+                return Err("key `release.thickness_profile`: expected thicknesses >= 0".into());
+            }
+            if terrain.profile.is_none() {
+                return Err("key `release.thickness_profile`: needs `terrain.profile`".into());
+            }
+        }
+        match (self.across, dimension, &terrain.profile) {
+            (Some(_), 3, Some(_)) => {}
+            (Some(_), _, _) => {
+                return Err("key `release.across`: only for a 3D profile terrain".into());
+            }
+            _ => {}
+        }
+        if let Some([y0, y1]) = self.across
+            && y1.partial_cmp(&y0) != Some(std::cmp::Ordering::Greater)
+        {
+            return Err(format!(
+                "key `release.across` = [{y0}, {y1}]: expected [y0, y1] with y1 > y0"
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn resolve(path: &mut Option<PathBuf>, dir: &Path) {
+    if let Some(p) = path
+        && p.is_relative()
+    {
+        *p = dir.join(&*p);
+    }
+}
+
+/// A table `[[s, value], ...]` with at least two points, s strictly increasing.
+fn increasing(key: &str, points: &[[Real; 2]]) -> Result<(), String> {
+    if points.len() < 2 {
+        return Err(format!(
+            "key `{key}`: expected at least two points [[s, value], ...]"
+        ));
+    }
+    if let Some(k) = (1..points.len())
+        .find(|&k| points[k][0].partial_cmp(&points[k - 1][0]) != Some(std::cmp::Ordering::Greater))
+    {
+        return Err(format!(
+            "key `{key}`: point {k} at {} does not follow {}: expected increasing positions",
+            points[k][0],
+            points[k - 1][0]
+        ));
+    }
+    if points.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(format!("key `{key}`: expected finite numbers"));
+    }
+    Ok(())
+}

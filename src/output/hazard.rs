@@ -1,0 +1,448 @@
+//! Hazard outputs of a field case, on the grid of its terrain (the DEM's,
+//! with its georeference and format): flow depth, speed, kinetic-energy
+//! density and arrival time, their maxima over the run, and the final
+//! deposit; and the headline numbers hazard work reports (runout, H/L,
+//! impacted area, time to rest).
+//!
+//! **Depth from particles.** Each soil particle stands for its volume at
+//! the bulk density of its material, `V = m/rho_0` (not the SPH density,
+//! which underestimates at free surfaces and in spray, and would inflate the
+//! volume), spread evenly over a square of side dx around its plan
+//! position (a segment in 2D): a cell receives `V` times the fraction of that
+//! square inside it, and the flow depth of a cell is the volume it received
+//! over its area (so the depth is the vertical thickness of the flow, volume
+//! per plan area, and the volume on the grid is the soil's exactly). Its
+//! kinetic-energy density is `sum 1/2 m |v|^2` over its area the same way
+//! (J/m^2); its speed the largest `|v|` of the particles it receives from.
+//! The maxima are taken every time step; a cell has been reached (impacted,
+//! arrival time) once its depth exceeds `output.depth_threshold`.
+
+use super::plot;
+use crate::case::OutputSettings;
+use crate::particles::Soil;
+use crate::space::{Real, Vector};
+use crate::terrain::raster::Raster;
+use crate::terrain::site::Map;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The maps of the flow so far, cell by cell (rows from the top, as `Raster`).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct HazardMaps {
+    pub max_depth: Vec<Real>,
+    pub max_speed: Vec<Real>,
+    pub max_energy: Vec<Real>,
+    /// First time the depth exceeded the threshold, NaN where it never did.
+    pub arrival: Vec<Real>,
+    pub threshold: Real,
+}
+
+/// The flow's depth, speed and energy density on the grid at one time.
+pub struct Snapshot {
+    pub depth: Vec<Real>,
+    pub speed: Vec<Real>,
+    pub energy: Vec<Real>,
+}
+
+impl Snapshot {
+    /// Spreads each particle's footprint (side `dx`) over the cells of
+    /// `grid`; `density` is the bulk density of each material.
+    pub fn of<const D: usize>(
+        grid: &Raster,
+        soil: &Soil<D>,
+        dx: Real,
+        density: &[Real],
+    ) -> Snapshot {
+        let n = grid.ncols * grid.nrows;
+        let mut s = Snapshot {
+            depth: vec![0.0; n],
+            speed: vec![0.0; n],
+            energy: vec![0.0; n],
+        };
+        let area = grid.cell * if D == 3 { grid.cell } else { 1.0 };
+        for i in 0..soil.len() {
+            let volume = soil.mass[i] / density[soil.material[i] as usize];
+            let speed = soil.v[i].norm();
+            let energy = 0.5 * soil.mass[i] * speed * speed;
+            footprint::<D>(grid, &soil.x[i], dx, |cell, fraction| {
+                s.depth[cell] += volume * fraction / area;
+                s.energy[cell] += energy * fraction / area;
+                s.speed[cell] = s.speed[cell].max(speed);
+            });
+        }
+        s
+    }
+}
+
+/// Calls `f(cell index, fraction)` for every cell the footprint of a
+/// particle at `x` overlaps (the fractions sum to 1 inside the grid).
+fn footprint<const D: usize>(
+    grid: &Raster,
+    x: &Vector<D>,
+    dx: Real,
+    mut f: impl FnMut(usize, Real),
+) {
+    // Overlaps of [c - dx/2, c + dx/2] with the cells along one axis:
+    // (cell index from the axis' origin, length fraction).
+    let along = |c: Real, origin: Real, count: usize| {
+        let (a, b) = (
+            (c - 0.5 * dx - origin) / grid.cell,
+            (c + 0.5 * dx - origin) / grid.cell,
+        );
+        let first = a.floor().max(0.0) as usize;
+        let last = (b.ceil() as isize).clamp(0, count as isize) as usize;
+        (first..last).filter_map(move |k| {
+            let overlap = (b.min(k as Real + 1.0) - a.max(k as Real)) * grid.cell / dx;
+            (overlap > 0.0).then_some((k, overlap))
+        })
+    };
+    for (col, fx) in along(x[0], grid.x0, grid.ncols) {
+        if D == 2 {
+            f(col, fx);
+            continue;
+        }
+        for (from_bottom, fy) in along(x[1], grid.y0, grid.nrows) {
+            f((grid.nrows - 1 - from_bottom) * grid.ncols + col, fx * fy);
+        }
+    }
+}
+
+impl HazardMaps {
+    pub fn new(grid: &Raster, threshold: Real) -> Self {
+        let n = grid.ncols * grid.nrows;
+        Self {
+            max_depth: vec![0.0; n],
+            max_speed: vec![0.0; n],
+            max_energy: vec![0.0; n],
+            arrival: vec![Real::NAN; n],
+            threshold,
+        }
+    }
+
+    /// Takes the maxima and arrivals of the state at time `t`.
+    pub fn update(&mut self, now: &Snapshot, t: Real) {
+        for k in 0..self.max_depth.len() {
+            self.max_depth[k] = self.max_depth[k].max(now.depth[k]);
+            self.max_speed[k] = self.max_speed[k].max(now.speed[k]);
+            self.max_energy[k] = self.max_energy[k].max(now.energy[k]);
+            if self.arrival[k].is_nan() && now.depth[k] > self.threshold {
+                self.arrival[k] = t;
+            }
+        }
+    }
+}
+
+/// The hazard maps' files: name stem, title, unit.
+const MAPS: [(&str, &str, &str); 5] = [
+    ("deposit_thickness", "final deposit thickness", "m"),
+    ("max_depth", "maximum flow depth", "m"),
+    ("max_speed", "maximum speed", "m/s"),
+    ("max_energy", "maximum kinetic-energy density", "J/m2"),
+    ("arrival_time", "arrival time", "s"),
+];
+
+/// Writes every map as a raster on the terrain's grid (in its format and
+/// georeference; in 2D as `hazard.csv` along x) and as a PNG over a
+/// hillshade. Cells the flow never reached hold no data.
+pub fn write<const D: usize>(
+    dir: &Path,
+    case_name: &str,
+    map: &Map,
+    maps: &HazardMaps,
+    deposit: &Snapshot,
+) -> anyhow::Result<()> {
+    let reached = |k: usize| maps.max_depth[k] > maps.threshold;
+    let masked = |values: &[Real]| -> Vec<Real> {
+        (0..values.len())
+            .map(|k| if reached(k) { values[k] } else { Real::NAN })
+            .collect()
+    };
+    let deposit_values: Vec<Real> = deposit
+        .depth
+        .iter()
+        .map(|&d| if d > maps.threshold { d } else { Real::NAN })
+        .collect();
+    let layers = [
+        deposit_values,
+        masked(&maps.max_depth),
+        masked(&maps.max_speed),
+        masked(&maps.max_energy),
+        maps.arrival.clone(),
+    ];
+    if D == 2 {
+        return write_profile_csv(&dir.join("hazard.csv"), &map.ground, &layers);
+    }
+    for ((stem, title, unit), values) in MAPS.iter().zip(&layers) {
+        let raster = Raster {
+            values: values.clone(),
+            ..map.ground.clone()
+        };
+        let file = dir.join(format!("{stem}.{}", map.extension));
+        raster
+            .write(&file)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
+        let png = dir.join(format!("{stem}.png"));
+        plot::write_map_png(
+            &png,
+            &format!("{case_name}: {title}"),
+            &map.ground,
+            values,
+            unit,
+        )
+        .map_err(|e| anyhow::anyhow!("{}: {e}", png.display()))?;
+    }
+    Ok(())
+}
+
+/// The 2D maps, one row per cell along x.
+fn write_profile_csv(path: &Path, ground: &Raster, layers: &[Vec<Real>]) -> anyhow::Result<()> {
+    super::atomic_write(path, |w| {
+        let names: Vec<&str> = MAPS.iter().map(|m| m.0).collect();
+        writeln!(w, "x,ground,{}", names.join(","))?;
+        for col in 0..ground.ncols {
+            let (x, _) = ground.centre(0, col);
+            let values: Vec<String> = layers
+                .iter()
+                .map(|l| {
+                    if l[col].is_finite() {
+                        format!("{:e}", l[col])
+                    } else {
+                        String::new()
+                    }
+                })
+                .collect();
+            writeln!(w, "{x:e},{:e},{}", ground.values[col], values.join(","))?;
+        }
+        Ok(())
+    })
+    .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+}
+
+/// The headline numbers of a field case (summary.json `field`).
+#[derive(Clone, Debug, Serialize)]
+pub struct FieldResults {
+    /// Depth above which a cell counts as reached or covered by the deposit, m.
+    pub depth_threshold_m: Real,
+    /// Horizontal distance from the top of the source to the farthest cell
+    /// of the final deposit thicker than the threshold, m.
+    pub runout_m: Real,
+    /// Height of the top of the source above the terrain at that cell, m.
+    pub drop_height_m: Real,
+    /// `drop_height / runout` (the Fahrboeschung).
+    pub h_over_l: Real,
+    /// Plan area of the cells the flow reached (m^2; m in 2D).
+    pub impacted_area_m2: Real,
+    /// Plan area of the final deposit thicker than the threshold.
+    pub deposit_area_m2: Real,
+    /// Volume of the soil at the start and on the grid at the end (m^3; m^2 in 2D).
+    pub released_volume_m3: Real,
+    pub deposit_volume_m3: Real,
+    /// Volume of the soil that left the terrain (off its edge), removed from the run.
+    pub left_terrain_volume_m3: Real,
+    /// The release's volume by its thickness on the particle lattice.
+    pub release_volume_by_thickness_m3: Real,
+    /// Speed below which the flow counts as at rest (the mean speed), m/s.
+    pub rest_speed_m_s: Real,
+    /// First output time after which the mean speed stayed below the rest
+    /// speed to the end; None if it did not come to rest.
+    pub time_to_rest_s: Option<Real>,
+    /// The top of the source (x, y, z).
+    pub source_top: [Real; 3],
+    /// The farthest deposit cell's centre (x, y) and terrain height.
+    pub toe: [Real; 3],
+    /// What passed each of `output.gauges`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub gauges: Vec<GaugeResult>,
+}
+
+/// The flow at one gauge (its cell of the grid).
+#[derive(Clone, Debug, Serialize)]
+pub struct GaugeResult {
+    pub name: String,
+    pub x: Real,
+    pub y: Real,
+    /// First time the depth there exceeded the threshold; None if never.
+    pub arrival_s: Option<Real>,
+    pub max_depth_m: Real,
+    pub max_speed_m_s: Real,
+}
+
+/// The index of the cell containing plan point (x, y) (y ignored on a
+/// one-row grid), None outside the grid.
+pub fn cell_of(grid: &Raster, x: Real, y: Real) -> Option<usize> {
+    let col = ((x - grid.x0) / grid.cell).floor();
+    let from_bottom = if grid.nrows == 1 {
+        0.0
+    } else {
+        ((y - grid.y0) / grid.cell).floor()
+    };
+    let inside = col >= 0.0
+        && from_bottom >= 0.0
+        && (col as usize) < grid.ncols
+        && (from_bottom as usize) < grid.nrows;
+    inside.then(|| (grid.nrows - 1 - from_bottom as usize) * grid.ncols + col as usize)
+}
+
+impl FieldResults {
+    /// `released_volume` is the soil's volume at the start, `lost_volume`
+    /// what left the terrain; `mean_speeds` (t, mean speed) the series' rows.
+    pub fn new(
+        map: &Map,
+        maps: &HazardMaps,
+        deposit: &Snapshot,
+        released_volume: Real,
+        lost_volume: Real,
+        mean_speeds: &[(Real, Real)],
+        output: &OutputSettings,
+    ) -> FieldResults {
+        let rest_speed = output.rest_speed;
+        let g = &map.ground;
+        let area = g.cell * if g.nrows > 1 { g.cell } else { 1.0 };
+        let [sx, sy, sz] = map.source_top;
+        let mut toe = [sx, sy, sz];
+        let mut runout: Real = 0.0;
+        for row in 0..g.nrows {
+            for col in 0..g.ncols {
+                let k = row * g.ncols + col;
+                if deposit.depth[k] <= maps.threshold {
+                    continue;
+                }
+                let (x, y) = g.centre(row, col);
+                let y = if g.nrows > 1 { y } else { sy };
+                let d = (x - sx).hypot(y - sy);
+                if d > runout {
+                    runout = d;
+                    toe = [x, y, g.values[k]];
+                }
+            }
+        }
+        let count = |f: &dyn Fn(usize) -> bool| (0..g.values.len()).filter(|&k| f(k)).count();
+        let drop = sz - toe[2];
+        let rest_from = mean_speeds
+            .iter()
+            .rposition(|&(_, v)| v >= rest_speed)
+            .map_or(Some(0), |k| (k + 1 < mean_speeds.len()).then_some(k + 1));
+        FieldResults {
+            depth_threshold_m: maps.threshold,
+            runout_m: runout,
+            drop_height_m: drop,
+            h_over_l: drop / runout,
+            impacted_area_m2: count(&|k| maps.max_depth[k] > maps.threshold) as Real * area,
+            deposit_area_m2: count(&|k| deposit.depth[k] > maps.threshold) as Real * area,
+            released_volume_m3: released_volume,
+            left_terrain_volume_m3: lost_volume,
+            deposit_volume_m3: deposit.depth.iter().sum::<Real>() * area,
+            release_volume_by_thickness_m3: map.release_volume,
+            rest_speed_m_s: rest_speed,
+            time_to_rest_s: rest_from.map(|k| mean_speeds[k].0),
+            source_top: map.source_top,
+            toe,
+            gauges: output
+                .gauges
+                .iter()
+                .map(|gauge| {
+                    let k = cell_of(g, gauge.x, gauge.y).expect("gauges validated on the grid");
+                    GaugeResult {
+                        name: gauge.name.clone(),
+                        x: gauge.x,
+                        y: gauge.y,
+                        arrival_s: Some(maps.arrival[k]).filter(|t| t.is_finite()),
+                        max_depth_m: maps.max_depth[k],
+                        max_speed_m_s: maps.max_speed[k],
+                    }
+                })
+                .collect(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid(ncols: usize, nrows: usize) -> Raster {
+        Raster {
+            ncols,
+            nrows,
+            x0: 100.0,
+            y0: 200.0,
+            cell: 10.0,
+            values: vec![0.0; ncols * nrows],
+            nodata: -9999.0,
+            geokeys: None,
+        }
+    }
+
+    /// The footprint's fractions sum to one inside the grid, for particles
+    /// smaller and larger than a cell, on and off cell boundaries.
+    #[test]
+    fn footprints_keep_the_volume() {
+        let g = grid(8, 6);
+        for dx in [3.0, 10.0, 25.0] {
+            for (x, y) in [(135.0, 235.0), (140.0, 230.0), (151.3, 227.9)] {
+                let mut sum = 0.0;
+                let mut cells = 0;
+                footprint::<3>(&g, &Vector::<3>::new(x, y, 0.0), dx, |k, f| {
+                    assert!(k < 48 && f > 0.0);
+                    sum += f;
+                    cells += 1;
+                });
+                assert!((sum - 1.0).abs() < 1e-12, "dx {dx} at ({x}, {y}): {sum}");
+                assert!(cells <= ((dx / 10.0).ceil() as usize + 1).pow(2));
+            }
+        }
+        // Half outside the grid: half the volume lands.
+        let mut sum = 0.0;
+        footprint::<3>(&g, &Vector::<3>::new(100.0, 235.0, 0.0), 4.0, |_, f| {
+            sum += f
+        });
+        assert!((sum - 0.5).abs() < 1e-12);
+        // 2D: along the single row.
+        let line = grid(8, 1);
+        let mut sum = 0.0;
+        footprint::<2>(&line, &Vector::<2>::new(141.0, 5.0), 7.0, |k, f| {
+            assert!(k == 3 || k == 4);
+            sum += f;
+        });
+        assert!((sum - 1.0).abs() < 1e-12);
+    }
+
+    /// A block of particles of known volume gives its thickness and volume
+    /// on the grid, the maxima keep the deepest state, and the arrival time
+    /// is the first time over the threshold.
+    #[test]
+    fn depth_and_maxima_from_particles() {
+        let g = grid(8, 6);
+        let dx = 5.0;
+        let mut soil = Soil::<3>::default();
+        // 4 x 4 columns of 3 particles over the cells (2..4, rows from the bottom 1..3).
+        for i in 0..4 {
+            for j in 0..4 {
+                for k in 0..3 {
+                    let x = Vector::<3>::new(
+                        120.0 + (i as Real + 0.5) * dx,
+                        210.0 + (j as Real + 0.5) * dx,
+                        (k as Real + 0.5) * dx,
+                    );
+                    soil.push(x, 2000.0, 2000.0 * dx.powi(3), Default::default(), 0);
+                }
+            }
+        }
+        let s = Snapshot::of(&g, &soil, dx, &[2000.0]);
+        let total: Real = s.depth.iter().sum::<Real>() * 100.0;
+        assert!((total - 48.0 * 125.0).abs() < 1e-9);
+        // Each covered cell holds 4 columns of 3 particles of 125 m^3 on 100 m^2.
+        let row_from_top = |b: usize| g.nrows - 1 - b;
+        assert!((s.depth[row_from_top(1) * 8 + 2] - 15.0).abs() < 1e-12);
+        let mut maps = HazardMaps::new(&g, 1.0);
+        maps.update(&s, 2.0);
+        let empty = Snapshot::of(&g, &Soil::<3>::default(), dx, &[2000.0]);
+        maps.update(&empty, 3.0);
+        assert_eq!(
+            maps.max_depth[row_from_top(1) * 8 + 2],
+            s.depth[row_from_top(1) * 8 + 2]
+        );
+        assert_eq!(maps.arrival[row_from_top(1) * 8 + 2], 2.0);
+        assert!(maps.arrival[0].is_nan());
+    }
+}

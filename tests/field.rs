@@ -1,0 +1,454 @@
+//! Field cases: the three shipped sites run coarse end to end (rasters on the
+//! DEM's grid, pictures, summary numbers, volumes), a 2D profile case, a
+//! killed field run resumed bit for bit, and bad terrain input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn talus(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("talus runs")
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Runs a shipped case with overrides into `out`; returns summary.json.
+fn run(case: &str, out: &Path, sets: &[&str]) -> serde_json::Value {
+    let mut args = vec!["run", case, "--quiet", "--out", out.to_str().unwrap()];
+    for s in sets {
+        args.extend_from_slice(&["--set", s]);
+    }
+    let o = talus(&args);
+    assert!(
+        o.status.success(),
+        "{case}: {}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+/// The header lines (`key value`) of an ESRI ASCII grid.
+fn header(path: &Path) -> Vec<(String, String)> {
+    std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .lines()
+        .take(6)
+        .map(|l| {
+            let mut w = l.split_whitespace();
+            (
+                w.next().unwrap().to_lowercase(),
+                w.next().unwrap().to_string(),
+            )
+        })
+        .collect()
+}
+
+fn number(v: &serde_json::Value, key: &str) -> f64 {
+    v[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{key} missing in {v}"))
+}
+
+/// The volume bookkeeping of a field run: what was released is on the grid
+/// at the end or left the terrain.
+fn check_volumes(field: &serde_json::Value) {
+    let released = number(field, "released_volume_m3");
+    let deposit = number(field, "deposit_volume_m3");
+    let lost = number(field, "left_terrain_volume_m3");
+    assert!(
+        ((deposit + lost) - released).abs() < 1e-6 * released,
+        "released {released}, deposit {deposit}, lost {lost}"
+    );
+}
+
+/// The Frank Slide, coarse (40 m, 560 particles) and short: the rasters are
+/// on the DEM's grid with its georeference, every map has its picture, and
+/// the summary's numbers are consistent.
+#[test]
+fn frank_slide_runs_coarse_with_hazard_maps() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("frank");
+    let s = run(
+        "cases/frank_slide.toml",
+        &out,
+        &["resolution.dx=40", "time.end=30", "output.frames=\"none\""],
+    );
+    let dem = header(&root().join("cases/data/frank_slide/Frankslide_topography.asc"));
+    for stem in [
+        "deposit_thickness",
+        "max_depth",
+        "max_speed",
+        "max_energy",
+        "arrival_time",
+    ] {
+        let h = header(&out.join(format!("{stem}.asc")));
+        for (k, key) in ["ncols", "nrows", "xllcorner", "yllcorner", "cellsize"]
+            .iter()
+            .enumerate()
+        {
+            assert_eq!(h[k].0, *key);
+            let (a, b): (f64, f64) = (h[k].1.parse().unwrap(), dem[k].1.parse().unwrap());
+            assert_eq!(a, b, "{stem}: {key}");
+        }
+        let png = std::fs::metadata(out.join(format!("{stem}.png"))).unwrap();
+        assert!(png.len() > 10_000, "{stem}.png is {} bytes", png.len());
+    }
+    let field = &s["field"];
+    check_volumes(field);
+    // The release: 36.0e6 m3 in the raster (its README), in particles within 2 %.
+    let released = number(field, "released_volume_m3");
+    assert!((released / 36.0e6 - 1.0).abs() < 0.02, "{released}");
+    let (runout, drop) = (number(field, "runout_m"), number(field, "drop_height_m"));
+    assert!(
+        runout > 500.0 && drop > 100.0,
+        "runout {runout}, drop {drop}"
+    );
+    assert!((number(field, "h_over_l") - drop / runout).abs() < 1e-12);
+    assert!(number(field, "impacted_area_m2") >= number(field, "deposit_area_m2"));
+    // The series carries the field columns; the front grows.
+    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    assert!(series.starts_with(
+        "t,step,dt,kinetic_energy,max_speed,front,height_at_wall,mean_speed,moving_volume\n"
+    ));
+    let fronts: Vec<f64> = series
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(5).unwrap().parse().unwrap())
+        .collect();
+    assert!(fronts.last().unwrap() > &(fronts[0] + 300.0), "{fronts:?}");
+}
+
+/// The Mt St Helens slide: the mass cut out of the DEM by its depth raster
+/// (an elevation change, negative) holds the raster's 22,481 m3.
+#[test]
+fn mt_st_helens_release_holds_the_depth_rasters_volume() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("msh");
+    let s = run(
+        "cases/mt_st_helens_2021.toml",
+        &out,
+        &["resolution.dx=5", "time.end=5", "output.frames=\"none\""],
+    );
+    let field = &s["field"];
+    check_volumes(field);
+    let by_thickness = number(field, "release_volume_by_thickness_m3");
+    assert!(
+        (by_thickness / 22_481.0 - 1.0).abs() < 0.01,
+        "{by_thickness}"
+    );
+    let released = number(field, "released_volume_m3");
+    assert!((released / 22_481.0 - 1.0).abs() < 0.05, "{released}");
+    // The source top lies on the DEM surface (the mass is cut out of it).
+    let top = field["source_top"].as_array().unwrap();
+    let z = top[2].as_f64().unwrap();
+    assert!(z > 189.0 && z < 582.0, "{z}");
+}
+
+/// Yigong, coarse (64 m): the profile terrain with its cross-section, the
+/// settling stage, and the gauges' arrival times in order along the path.
+#[test]
+fn yigong_runs_coarse_and_reports_its_gauges() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("yigong");
+    let s = run(
+        "cases/yigong.toml",
+        &out,
+        &["resolution.dx=64", "time.end=120", "output.frames=\"none\""],
+    );
+    let field = &s["field"];
+    check_volumes(field);
+    let gauges = field["gauges"].as_array().unwrap();
+    let arrival = |k: usize| gauges[k]["arrival_s"].as_f64();
+    let (floor, bank) = (arrival(0).expect("reached the valley floor"), arrival(1));
+    assert!(floor > 5.0, "arrived before the stage released it: {floor}");
+    assert!(bank.is_none_or(|b| b >= floor), "{floor} then {bank:?}");
+    assert_eq!(s["settings"]["material"]["friction_angle"], 7.4);
+}
+
+/// A 2D field case on a profile: one source for both dimensions; the maps
+/// go into hazard.csv along x.
+#[test]
+fn profile_case_in_two_dimensions() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = dir.path().join("slope.toml");
+    std::fs::write(
+        &case,
+        r#"
+name = "slope"
+dimension = 2
+[resolution]
+dx = 1.0
+[time]
+end = 6.0
+output_interval = 1.0
+[material]
+density = 2000.0
+youngs_modulus = 5.0e6
+poisson_ratio = 0.3
+friction_angle = 30.0
+viscosity_alpha = 0.1
+[terrain]
+profile = [[0.0, 60.0], [100.0, 2.0], [200.0, 0.0]]
+[release]
+thickness_profile = [[5.0, 0.0], [10.0, 6.0], [25.0, 6.0], [30.0, 0.0]]
+[boundary]
+condition = "friction"
+friction = { law = "coulomb", mu = 0.3 }
+[output]
+frames = "none"
+"#,
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let s = run(case.to_str().unwrap(), &out, &[]);
+    let field = &s["field"];
+    check_volumes(field);
+    // 6 m over 15 m plus two ramps 5 m long: 120 m2.
+    let by_thickness = number(field, "release_volume_by_thickness_m3");
+    assert!((by_thickness - 120.0).abs() < 1.0, "{by_thickness}");
+    let csv = std::fs::read_to_string(out.join("hazard.csv")).unwrap();
+    assert!(
+        csv.starts_with("x,ground,deposit_thickness,max_depth,max_speed,max_energy,arrival_time\n")
+    );
+    assert_eq!(csv.lines().count(), 201);
+    // The flow went downslope: the front beyond the release's end.
+    assert!(number(field, "runout_m") > 25.0);
+}
+
+/// A field run killed outright resumes to the same rasters and particles as
+/// a run never interrupted (the hazard maps are in the checkpoint).
+#[test]
+fn killed_field_run_resumes_to_the_identical_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let args = |out: &Path| -> Vec<String> {
+        [
+            "run",
+            "cases/frank_slide.toml",
+            "--set",
+            "resolution.dx=40",
+            "--set",
+            "time.end=40",
+            "--set",
+            "checkpoint.interval=0.2",
+            "--set",
+            "output.frames=\"none\"",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    };
+    let whole = talus(&args(&a).iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(whole.status.success());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args(args(&b))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .spawn()
+        .unwrap();
+    let checkpoint = b.join("checkpoint.bin");
+    let start = std::time::Instant::now();
+    while !checkpoint.exists() && start.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let finished_early = child.try_wait().unwrap().is_some();
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let resumed = talus(&["resume", b.to_str().unwrap(), "--quiet"]);
+    assert!(
+        resumed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&resumed.stderr)
+    );
+    for file in [
+        "final.csv",
+        "series.csv",
+        "max_speed.asc",
+        "arrival_time.asc",
+        "deposit_thickness.asc",
+    ] {
+        assert_eq!(
+            std::fs::read(a.join(file)).unwrap(),
+            std::fs::read(b.join(file)).unwrap(),
+            "{file} differs"
+        );
+    }
+    if finished_early {
+        println!("note: the run finished before it could be killed");
+    }
+}
+
+/// A field case in `dir` with the Frank Slide's files replaced as given.
+fn frank_case(dir: &Path, dem: &Path, thickness: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("cases/frank_slide.toml"))
+        .unwrap()
+        .replace(
+            "data/frank_slide/Frankslide_topography.asc",
+            dem.to_str().unwrap(),
+        )
+        .replace(
+            "data/frank_slide/Frankslide_pile.asc",
+            thickness.to_str().unwrap(),
+        );
+    let path = dir.join("case.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Bad terrain input is refused before anything runs, in one line naming
+/// the key, the file and the problem; a failed run leaves the folder of an
+/// earlier run as it was.
+#[test]
+fn bad_terrain_input_is_a_clear_error_and_overwrites_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = root().join("cases/data/frank_slide");
+    let (dem, pile) = (
+        data.join("Frankslide_topography.asc"),
+        data.join("Frankslide_pile.asc"),
+    );
+    let text = std::fs::read_to_string(&dem).unwrap();
+    let write = |name: &str, body: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, body).unwrap();
+        p
+    };
+    let truncated = write("truncated.asc", &text[..text.len() / 2]);
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let all_nodata = {
+        for l in lines.iter_mut().skip(6) {
+            *l = l
+                .split_whitespace()
+                .map(|_| "-9999")
+                .collect::<Vec<_>>()
+                .join(" ");
+        }
+        write("nodata.asc", &lines.join("\n"))
+    };
+    // The pile moved 3 km east: most of its mass off the 4 km DEM.
+    let shifted = write(
+        "shifted.asc",
+        &std::fs::read_to_string(&pile).unwrap().replacen(
+            "xllcorner\t20.000",
+            "xllcorner\t3020.000",
+            1,
+        ),
+    );
+    let missing = dir.path().join("missing.asc");
+    let cases: [(&Path, &Path, &[&str]); 4] = [
+        (
+            &missing,
+            &pile,
+            &["terrain.dem", "missing.asc", "cannot read"],
+        ),
+        (
+            &truncated,
+            &pile,
+            &["terrain.dem", "truncated.asc", "values"],
+        ),
+        (
+            &all_nodata,
+            &pile,
+            &["terrain.dem", "nodata.asc", "no data"],
+        ),
+        (
+            &dem,
+            &shifted,
+            &["release.thickness", "shifted.asc", "outside the terrain"],
+        ),
+    ];
+    // An earlier run's folder, which a failed run must leave alone.
+    let out = dir.path().join("earlier");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("summary.json"), "earlier").unwrap();
+    for (d, t, needles) in cases {
+        let case = frank_case(dir.path(), d, t);
+        for command in ["check", "run"] {
+            let mut args = vec![command, case.to_str().unwrap()];
+            if command == "run" {
+                args.extend_from_slice(&["--out", out.to_str().unwrap(), "--quiet"]);
+            }
+            let o = talus(&args);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(!o.status.success(), "{command} accepted {needles:?}");
+            assert_eq!(err.trim().lines().count(), 1, "{err}");
+            for n in needles {
+                assert!(err.contains(n), "`{n}` not in: {err}");
+            }
+        }
+    }
+    let left: Vec<_> = std::fs::read_dir(&out).unwrap().collect();
+    assert_eq!(left.len(), 1, "the failed runs wrote into the folder");
+    assert_eq!(
+        std::fs::read_to_string(out.join("summary.json")).unwrap(),
+        "earlier"
+    );
+}
+
+/// Terrain contact: soil thrown at the ground at 100 m/s, without the
+/// stress that the wall images push back with, stays above the terrain
+/// (never more than half a spacing under its surface).
+#[test]
+fn soil_thrown_at_the_terrain_does_not_go_through() {
+    let text = r#"
+name = "throw"
+dimension = 2
+[resolution]
+dx = 0.5
+[time]
+end = 0.2
+[material]
+density = 2000.0
+youngs_modulus = 1.0e6
+poisson_ratio = 0.3
+friction_angle = 30.0
+viscosity_alpha = 0.1
+[terrain]
+profile = [[0.0, 0.0], [20.0, 0.0]]
+[release]
+thickness_profile = [[8.0, 2.0], [12.0, 2.0]]
+[initial_stress]
+state = "zero"
+"#;
+    let case = talus::case::Case::parse(text, "throw.toml", Path::new("."), &[]).unwrap();
+    let mut sim = talus::simulation::Simulation::<2>::new(case).unwrap();
+    for v in sim.soil.v.iter_mut() {
+        v[1] = -100.0;
+    }
+    let mut lowest: f64 = 0.0;
+    while sim.time < 0.08 {
+        sim.step().expect("no divergence");
+        lowest = sim.soil.x.iter().map(|x| x[1]).fold(lowest, f64::min);
+    }
+    assert_eq!(sim.soil.len(), 32, "particles were lost");
+    assert!(lowest >= -0.25 - 1e-9, "a particle reached z = {lowest}");
+}
+
+/// A GeoTIFF DEM gives GeoTIFF hazard rasters with its georeference.
+#[test]
+fn geotiff_dem_gives_geotiff_maps() {
+    use talus::terrain::raster::Raster;
+    let dir = tempfile::tempdir().unwrap();
+    let data = root().join("cases/data/frank_slide");
+    let dem = Raster::read(&data.join("Frankslide_topography.asc")).unwrap();
+    let tif = dir.path().join("dem.tif");
+    dem.write(&tif).unwrap();
+    let case = frank_case(dir.path(), &tif, &data.join("Frankslide_pile.asc"));
+    let out = dir.path().join("out");
+    run(
+        case.to_str().unwrap(),
+        &out,
+        &["resolution.dx=40", "time.end=4", "output.frames=\"none\""],
+    );
+    let map = Raster::read(&out.join("max_speed.tif")).unwrap();
+    assert!(map.same_grid(&dem));
+    assert!(map.values.iter().any(|v| v.is_finite() && *v > 0.0));
+}
