@@ -335,44 +335,17 @@ fn killed_run_resumes_to_the_identical_result() {
         .map(|s| s.to_string())
         .collect()
     };
-    let whole = talus(&args(&a).iter().map(String::as_str).collect::<Vec<_>>());
-    assert!(whole.status.success());
-    let mut child = Command::new(env!("CARGO_BIN_EXE_talus"))
-        .args(args(&b))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .spawn()
-        .unwrap();
-    let checkpoint = b.join("checkpoint.bin");
-    let start = std::time::Instant::now();
-    while !checkpoint.exists() && start.elapsed().as_secs() < 60 {
-        std::thread::sleep(std::time::Duration::from_millis(50));
-    }
-    std::thread::sleep(std::time::Duration::from_millis(700));
-    let finished_early = child.try_wait().unwrap().is_some();
-    child.kill().unwrap();
-    child.wait().unwrap();
-    assert!(checkpoint.exists(), "no checkpoint was written");
-    let resumed = talus(&["resume", b.to_str().unwrap(), "--quiet"]);
-    assert!(
-        resumed.status.success(),
-        "{}",
-        String::from_utf8_lossy(&resumed.stderr)
+    common::kill_and_resume(
+        args,
+        &a,
+        &b,
+        &[
+            "final.csv",
+            "series.csv",
+            "frames.pvd",
+            "frames/frame_0006.vtu",
+        ],
     );
-    for file in [
-        "final.csv",
-        "series.csv",
-        "frames.pvd",
-        "frames/frame_0006.vtu",
-    ] {
-        assert_eq!(
-            std::fs::read(a.join(file)).unwrap(),
-            std::fs::read(b.join(file)).unwrap(),
-            "{file} differs"
-        );
-    }
-    if finished_early {
-        println!("note: the run finished before it could be killed");
-    }
 }
 
 #[test]

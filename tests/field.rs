@@ -2,6 +2,8 @@
 //! DEM's grid, pictures, summary numbers, volumes), a 2D profile case, a
 //! killed field run resumed bit for bit, and bad terrain input.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -247,44 +249,18 @@ fn killed_field_run_resumes_to_the_identical_result() {
         .map(|s| s.to_string())
         .collect()
     };
-    let whole = talus(&args(&a).iter().map(String::as_str).collect::<Vec<_>>());
-    assert!(whole.status.success());
-    let mut child = Command::new(env!("CARGO_BIN_EXE_talus"))
-        .args(args(&b))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .spawn()
-        .unwrap();
-    let checkpoint = b.join("checkpoint.bin");
-    let start = std::time::Instant::now();
-    while !checkpoint.exists() && start.elapsed().as_secs() < 60 {
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    std::thread::sleep(std::time::Duration::from_millis(300));
-    let finished_early = child.try_wait().unwrap().is_some();
-    child.kill().unwrap();
-    child.wait().unwrap();
-    let resumed = talus(&["resume", b.to_str().unwrap(), "--quiet"]);
-    assert!(
-        resumed.status.success(),
-        "{}",
-        String::from_utf8_lossy(&resumed.stderr)
+    common::kill_and_resume(
+        args,
+        &a,
+        &b,
+        &[
+            "final.csv",
+            "series.csv",
+            "max_speed.asc",
+            "arrival_time.asc",
+            "deposit_thickness.asc",
+        ],
     );
-    for file in [
-        "final.csv",
-        "series.csv",
-        "max_speed.asc",
-        "arrival_time.asc",
-        "deposit_thickness.asc",
-    ] {
-        assert_eq!(
-            std::fs::read(a.join(file)).unwrap(),
-            std::fs::read(b.join(file)).unwrap(),
-            "{file} differs"
-        );
-    }
-    if finished_early {
-        println!("note: the run finished before it could be killed");
-    }
 }
 
 /// A field case in `dir` with the Frank Slide's files replaced as given.

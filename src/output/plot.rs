@@ -306,35 +306,49 @@ pub fn write_field_png(path: &Path, title: &str, field: &VelocityField) -> Resul
                     ))
                 }))
                 .map_err(|e| e.to_string())?;
-            let mut scale = ChartBuilder::on(&bar)
-                .margin_top(40)
-                .margin_bottom(50)
-                .margin_right(10)
-                .y_label_area_size(70)
-                .build_cartesian_2d(0.0..1.0, -vmax..vmax)
-                .map_err(|e| e.to_string())?;
-            scale
-                .configure_mesh()
-                .disable_mesh()
-                .disable_x_axis()
-                .label_style(("sans-serif", 14))
-                .draw()
-                .map_err(|e| e.to_string())?;
-            let steps = 100;
-            scale
-                .draw_series((0..steps).map(|k| {
-                    let a = -vmax + 2.0 * vmax * k as Real / steps as Real;
-                    let b = a + 2.0 * vmax / steps as Real;
-                    Rectangle::new(
-                        [(0.0, a), (1.0, b)],
-                        diverging(0.5 * (a + b) / vmax).filled(),
-                    )
-                }))
-                .map_err(|e| e.to_string())?;
+            colour_bar(&bar, None, (-vmax, vmax), |v| diverging(v / vmax))?;
         }
         root.present().map_err(|e| e.to_string())?;
     }
     std::fs::rename(&tmp, path).map_err(|e| e.to_string())
+}
+
+/// A vertical colour scale over `[lo, hi]` filling `area`, its labels on
+/// the right, `caption` above it.
+fn colour_bar(
+    area: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
+    caption: Option<&str>,
+    (lo, hi): (Real, Real),
+    colour: impl Fn(Real) -> RGBColor,
+) -> Result<(), String> {
+    let mut builder = ChartBuilder::on(area);
+    if let Some(c) = caption {
+        builder.caption(c, ("sans-serif", 18));
+    }
+    let mut scale = builder
+        .margin_top(30)
+        .margin_bottom(55)
+        .margin_left(10)
+        .margin_right(10)
+        .right_y_label_area_size(80)
+        .build_cartesian_2d(0.0..1.0, lo..hi)
+        .map_err(|e| e.to_string())?;
+    scale
+        .configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let steps = 100;
+    scale
+        .draw_series((0..steps).map(|k| {
+            let a = lo + (hi - lo) * k as Real / steps as Real;
+            let b = a + (hi - lo) / steps as Real;
+            Rectangle::new([(0.0, a), (1.0, b)], colour(0.5 * (a + b)).filled())
+        }))
+        .map_err(|e| e.to_string())?;
+    Ok(())
 }
 
 /// A sequential colour map (dark blue through green to yellow, after
@@ -499,33 +513,9 @@ pub fn write_map_png(
                 ("sans-serif", 16),
             )])
             .map_err(|e| e.to_string())?;
-        let mut scale = ChartBuilder::on(&bar)
-            .caption(unit, ("sans-serif", 18))
-            .margin_top(30)
-            .margin_bottom(60)
-            .margin_right(10)
-            .margin_left(10)
-            .right_y_label_area_size(90)
-            .build_cartesian_2d(0.0..1.0, lo..hi)
-            .map_err(|e| e.to_string())?;
-        scale
-            .configure_mesh()
-            .disable_mesh()
-            .disable_x_axis()
-            .label_style(("sans-serif", 14))
-            .draw()
-            .map_err(|e| e.to_string())?;
-        let steps = 100;
-        scale
-            .draw_series((0..steps).map(|k| {
-                let a = lo + (hi - lo) * k as Real / steps as Real;
-                let b = a + (hi - lo) / steps as Real;
-                Rectangle::new(
-                    [(0.0, a), (1.0, b)],
-                    sequential((0.5 * (a + b) - lo) / (hi - lo)).filled(),
-                )
-            }))
-            .map_err(|e| e.to_string())?;
+        colour_bar(&bar, Some(unit), (lo, hi), |v| {
+            sequential((v - lo) / (hi - lo))
+        })?;
         root.present().map_err(|e| e.to_string())?;
     }
     std::fs::rename(&tmp, path).map_err(|e| e.to_string())

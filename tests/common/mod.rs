@@ -40,3 +40,57 @@ pub fn bui2008(overrides: &[&str]) -> Case {
     )
     .unwrap_or_else(|e| panic!("{e}"))
 }
+
+/// Runs `talus ARGS` (the run writing into `a`) to the end; runs it again
+/// into `b`, kills it outright (SIGKILL) once a periodic checkpoint is there,
+/// resumes it, and asserts that `files` end bit-identical in both.
+pub fn kill_and_resume(args: impl Fn(&Path) -> Vec<String>, a: &Path, b: &Path, files: &[&str]) {
+    use std::process::Command;
+    let bin = env!("CARGO_BIN_EXE_talus");
+    let dir = env!("CARGO_MANIFEST_DIR");
+    let whole = Command::new(bin)
+        .args(args(a))
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    assert!(
+        whole.status.success(),
+        "{}",
+        String::from_utf8_lossy(&whole.stderr)
+    );
+    let mut child = Command::new(bin)
+        .args(args(b))
+        .current_dir(dir)
+        .spawn()
+        .unwrap();
+    let checkpoint = b.join("checkpoint.bin");
+    let start = std::time::Instant::now();
+    while !checkpoint.exists() && start.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    let finished_early = child.try_wait().unwrap().is_some();
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(checkpoint.exists(), "no checkpoint was written");
+    let resumed = Command::new(bin)
+        .args(["resume", b.to_str().unwrap(), "--quiet"])
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    assert!(
+        resumed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&resumed.stderr)
+    );
+    for file in files {
+        assert_eq!(
+            std::fs::read(a.join(file)).unwrap(),
+            std::fs::read(b.join(file)).unwrap(),
+            "{file} differs"
+        );
+    }
+    if finished_early {
+        println!("note: the run finished before it could be killed");
+    }
+}
