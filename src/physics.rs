@@ -174,6 +174,8 @@ struct Sums<'a, 'm, const D: usize> {
     before_walls: Vector<D>,
     /// The sum of the normals of the friction walls in the support.
     friction_normal: Vector<D>,
+    /// Whether the walls' push is wanted (a case with friction walls).
+    friction: bool,
 }
 
 impl<const D: usize> Sums<'_, '_, D> {
@@ -203,7 +205,9 @@ impl<const D: usize> PairSum<D> for Sums<'_, '_, D> {
     }
 
     fn begin_walls(&mut self) {
-        self.before_walls = self.acceleration();
+        if self.friction {
+            self.before_walls = self.acceleration();
+        }
     }
 
     fn friction_wall(&mut self, normal: &Vector<D>) {
@@ -515,6 +519,7 @@ impl<const D: usize> Model<'_, D> {
             arts: &scratch.arts,
             support: self.kernel.support(),
         };
+        let friction = !pushes.is_empty();
         let rate = |i: usize| {
             let me = gathered.sides[i];
             let mut sums = Sums {
@@ -528,6 +533,7 @@ impl<const D: usize> Model<'_, D> {
                 acc: Vector::<D>::zeros(),
                 before_walls: Vector::<D>::zeros(),
                 friction_normal: Vector::<D>::zeros(),
+                friction,
             };
             around.for_each(i, &gathered, &mut sums);
             let material = self.materials[soil.material[i] as usize].at_speed(me.v.norm());

@@ -12,6 +12,7 @@ pub mod mu_i;
 pub use mu_i::{MuI, MuIParams};
 
 use crate::boundary::FrictionLaw;
+use std::borrow::Cow;
 use crate::space::{Real, Tensor3};
 use serde::{Deserialize, Serialize};
 
@@ -125,17 +126,17 @@ impl DruckerPrager {
     /// The material of a particle moving at `speed`: itself, or with a
     /// velocity-weakening friction the cone of `phi = atan mu(speed)`.
     #[inline]
-    pub fn at_speed(&self, speed: Real) -> DruckerPrager {
+    pub fn at_speed(&self, speed: Real) -> Cow<'_, DruckerPrager> {
         match self.friction_law {
-            None => *self,
+            None => Cow::Borrowed(self),
             Some((law, fit, cohesion)) => {
                 let phi = law.mu(speed).atan().to_degrees();
                 let (alpha_phi, k_c) = fit.constants(phi, cohesion);
-                DruckerPrager {
+                Cow::Owned(DruckerPrager {
                     alpha_phi,
                     k_c,
                     ..*self
-                }
+                })
             }
         }
     }
