@@ -428,3 +428,67 @@ fn geotiff_dem_gives_geotiff_maps() {
     assert!(map.same_grid(&dem));
     assert!(map.values.iter().any(|v| v.is_finite() && *v > 0.0));
 }
+
+/// The Mt St Helens case with its `[release]` table replaced.
+fn msh_case(dir: &Path, release: &str) -> PathBuf {
+    let data = root().join("cases/data/mt_st_helens_2021");
+    let text = std::fs::read_to_string(root().join("cases/mt_st_helens_2021.toml"))
+        .unwrap()
+        .replace(
+            "data/mt_st_helens_2021/pre_runout_DEM.asc",
+            data.join("pre_runout_DEM.asc").to_str().unwrap(),
+        );
+    let start = text.find("[release]").unwrap();
+    let end = text[start..].find("\n\n").unwrap() + start;
+    let path = dir.join("case.toml");
+    std::fs::write(&path, format!("{}{release}{}", &text[..start], &text[end..])).unwrap();
+    path
+}
+
+/// The other two ways to cut a release out of a DEM: a uniform depth in a
+/// polygon (5 m on 30 cells of 100 m2: 15,000 m3 exactly), and the
+/// difference from a DEM after the event (here the DEM plus the depth
+/// raster; bilinear in both, the difference integrates to the cells' sum,
+/// 22,481 m3: measured to 1 m3).
+#[test]
+fn releases_from_a_polygon_and_from_a_dem_after() {
+    use talus::terrain::raster::Raster;
+    let dir = tempfile::tempdir().unwrap();
+    let data = root().join("cases/data/mt_st_helens_2021");
+    let polygon = data.join("landslide_polygon.asc");
+    let volume = |case: &Path| -> f64 {
+        let out = dir.path().join("out");
+        let s = run(
+            case.to_str().unwrap(),
+            &out,
+            &["resolution.dx=2.5", "time.end=0.01", "output.frames=\"none\""],
+        );
+        number(&s["field"], "release_volume_by_thickness_m3")
+    };
+    let uniform = msh_case(
+        dir.path(),
+        &format!(
+            "[release]\nuniform_depth = 5.0\npolygon = \"{}\"",
+            polygon.display()
+        ),
+    );
+    let v = volume(&uniform);
+    assert!((v - 15_000.0).abs() < 1e-6 * 15_000.0, "{v}");
+    let pre = Raster::read(&data.join("pre_runout_DEM.asc")).unwrap();
+    let depth = Raster::read(&data.join("landslide_depth.asc")).unwrap();
+    let mut after = pre.clone();
+    for (a, d) in after.values.iter_mut().zip(&depth.values) {
+        if d.is_finite() {
+            *a += d;
+        }
+    }
+    let after_path = dir.path().join("after.asc");
+    after.write(&after_path).unwrap();
+    let difference = msh_case(
+        dir.path(),
+        &format!("[release]\nafter = \"{}\"", after_path.display()),
+    );
+    let v = volume(&difference);
+    println!("release from the DEM after: {v:.0} m3");
+    assert!((v / 22_481.0 - 1.0).abs() < 0.01, "{v}");
+}
