@@ -441,7 +441,11 @@ fn msh_case(dir: &Path, release: &str) -> PathBuf {
     let start = text.find("[release]").unwrap();
     let end = text[start..].find("\n\n").unwrap() + start;
     let path = dir.join("case.toml");
-    std::fs::write(&path, format!("{}{release}{}", &text[..start], &text[end..])).unwrap();
+    std::fs::write(
+        &path,
+        format!("{}{release}{}", &text[..start], &text[end..]),
+    )
+    .unwrap();
     path
 }
 
@@ -461,7 +465,11 @@ fn releases_from_a_polygon_and_from_a_dem_after() {
         let s = run(
             case.to_str().unwrap(),
             &out,
-            &["resolution.dx=2.5", "time.end=0.01", "output.frames=\"none\""],
+            &[
+                "resolution.dx=2.5",
+                "time.end=0.01",
+                "output.frames=\"none\"",
+            ],
         );
         number(&s["field"], "release_volume_by_thickness_m3")
     };

@@ -12,9 +12,9 @@ pub mod mu_i;
 pub use mu_i::{MuI, MuIParams};
 
 use crate::boundary::FrictionLaw;
-use std::borrow::Cow;
 use crate::space::{Real, Tensor3};
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// How the Drucker-Prager cone is fitted to Coulomb's c and phi.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
