@@ -500,3 +500,68 @@ fn releases_from_a_polygon_and_from_a_dem_after() {
     println!("release from the DEM after: {v:.0} m3");
     assert!((v / 22_481.0 - 1.0).abs() < 0.01, "{v}");
 }
+
+/// The other bad field inputs `talus check` refuses, each in one line
+/// naming the key and the problem.
+#[test]
+fn bad_release_and_terrain_keys_are_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = root().join("cases/data/frank_slide");
+    let pile = std::fs::read_to_string(data.join("Frankslide_pile.asc")).unwrap();
+    let write = |name: &str, body: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, body).unwrap();
+        p
+    };
+    // A negative thickness in one cell.
+    let negative = write("negative.asc", &pile.replacen("0.000 ", "-1.000 ", 1));
+    let dem = data.join("Frankslide_topography.asc");
+    let check = |case: &Path, sets: &[&str], needles: &[&str]| {
+        let mut args = vec!["check", case.to_str().unwrap()];
+        for s in sets {
+            args.extend_from_slice(&["--set", s]);
+        }
+        let o = talus(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "accepted {sets:?}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        for n in needles {
+            assert!(err.contains(n), "`{n}` not in: {err}");
+        }
+    };
+    let frank = frank_case(dir.path(), &dem, &negative);
+    check(&frank, &[], &["release.thickness", "negative thickness"]);
+    let frank = frank_case(dir.path(), &dem, &data.join("Frankslide_pile.asc"));
+    check(
+        &frank,
+        &["release.uniform_depth=5.0"],
+        &["exactly one of", "thickness, uniform_depth"],
+    );
+    check(
+        &frank,
+        &["output.gauges=[{name = \"far\", x = 9000.0, y = 100.0}]"],
+        &["output.gauges[0]", "outside the terrain's grid"],
+    );
+    check(
+        &frank,
+        &["resolution.dx=1000"],
+        &["no soil particle at resolution.dx = 1000"],
+    );
+    check(&frank, &["dimension=2"], &["terrain.dem", "dimension = 3"]);
+    // A depth raster of both signs.
+    let data = root().join("cases/data/mt_st_helens_2021");
+    let depth = std::fs::read_to_string(data.join("landslide_depth.asc")).unwrap();
+    let mixed = write("mixed.asc", &depth.replacen("-9999 ", "3.0 ", 7));
+    let msh = msh_case(
+        dir.path(),
+        &format!("[release]\ndepth = \"{}\"", mixed.display()),
+    );
+    check(&msh, &[], &["release.depth", "values of both signs"]);
+    // A profile that turns back.
+    let yigong = root().join("cases/yigong.toml");
+    check(
+        &yigong,
+        &["terrain.profile=[[0.0, 10.0], [5.0, 8.0], [4.0, 7.0]]"],
+        &["terrain.profile", "increasing"],
+    );
+}
