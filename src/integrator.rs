@@ -15,14 +15,11 @@
 //! viscous limit of mu(I)), from the rates at the start of the step, and
 //! never steps past a stage time or an output time.
 
-use crate::boundary::FrictionLaw;
+use crate::boundary::{FrictionLaw, contact};
 use crate::particles::{Soil, State};
 use crate::physics::{Neighbourhood, Rate};
 use crate::simulation::Simulation;
 use crate::space::{Real, Sym3, Vector};
-use crate::terrain::field::Field;
-use crate::terrain::field::normal;
-use crate::terrain::site::Bed;
 use rayon::prelude::*;
 
 /// Why a run stopped early.
@@ -75,8 +72,8 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// The stable time step for the current rates (PHYSICS.md section 8),
-    /// with mu(I) also the viscous limit `dt <= 0.125 h^2 / nu_max`
-    /// (Morris, Fox & Zhu 1997).
+    /// with a constant viscosity or mu(I) also the viscous limit
+    /// `dt <= 0.125 h^2 / nu_max` (Morris, Fox & Zhu 1997).
     pub fn stable_dt(&self) -> Real {
         let h = self.kernel.h();
         let cfl = self.case.time.cfl;
@@ -96,7 +93,14 @@ impl<const D: usize> Simulation<D> {
                 by_speed.min(by_force)
             })
             .reduce(|| Real::INFINITY, Real::min)
-            .min(0.125 * h * h / self.scratch_space.max_kinematic_viscosity)
+            .min(0.125 * h * h / self.max_kinematic_viscosity())
+    }
+
+    /// The largest kinematic viscosity of the last evaluation: the
+    /// materials' constant one plus mu(I)'s, m^2/s.
+    fn max_kinematic_viscosity(&self) -> Real {
+        let constant = self.materials.iter().map(|m| m.kinematic_viscosity);
+        self.scratch_space.max_kinematic_viscosity + constant.fold(0.0, Real::max)
     }
 
     /// Advances one time step. On divergence the state is left at the last
@@ -129,7 +133,12 @@ impl<const D: usize> Simulation<D> {
         self.evaluate(true);
         self.advance(dt, Substep::Full);
         if let Some(bed) = &self.bed {
-            terrain_contact(&mut self.scratch, bed, self.case.resolution.dx);
+            contact::terrain(
+                &mut self.scratch,
+                bed,
+                self.case.resolution.dx,
+                self.case.boundary.friction.as_ref(),
+            );
             self.drop_off_terrain();
         }
         self.check(&self.scratch)?;
@@ -211,34 +220,6 @@ impl<const D: usize> Simulation<D> {
             }
         }
     }
-}
-
-/// Terrain contact of a field case: a soil particle found more than half a
-/// spacing under the terrain surface (the bed the terrain particles lie
-/// under) is put back at that depth and loses the velocity into the ground.
-/// The wall images resist penetration only through the soil particle's own
-/// stress (`physics`), which a particle falling freely (no neighbours, no
-/// stress) does not have: spray off a cliff would otherwise fall through
-/// the terrain layer. Dense flow never reaches that depth (its lowest
-/// particles rest half a spacing or more above the top boundary layer).
-fn terrain_contact<const D: usize>(state: &mut State<D>, bed: &Bed<D>, dx: Real) {
-    let up = D - 1;
-    let step = bed.normal_step(dx);
-    (state.x.par_iter_mut(), state.v.par_iter_mut())
-        .into_par_iter()
-        .for_each(|(x, v)| {
-            let Some(height) = bed.at(x) else { return };
-            let floor = height - 0.5 * dx;
-            if x[up] >= floor {
-                return;
-            }
-            x[up] = floor;
-            let n = normal(bed, x, step);
-            let vn = v.dot(&n);
-            if vn < 0.0 {
-                *v -= n * vn;
-            }
-        });
 }
 
 #[derive(Clone, Copy, PartialEq)]

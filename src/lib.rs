@@ -11,6 +11,7 @@
 pub mod bench;
 pub mod boundary;
 pub mod case;
+pub mod dissipation;
 pub mod integrator;
 pub mod kernel;
 pub mod material;

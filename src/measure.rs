@@ -17,6 +17,9 @@ use serde::{Deserialize, Serialize};
 /// Empty bins bridged inside the deposit.
 pub const GAP_BINS: usize = 2;
 
+/// Height, in spacings, of a bin at least two particles thick (`Profile::thick_front`).
+pub const THICK_LAYERS: Real = 1.75;
+
 /// Heights of the deposit on bins `[k dx, (k+1) dx)`.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Profile {
@@ -73,6 +76,20 @@ impl Profile {
     /// The front (toe): right edge of the deposit's last bin, m.
     pub fn front(&self) -> Real {
         self.deposit_bins() as Real * self.dx
+    }
+
+    /// The front of the deposit at least two particles thick: the right
+    /// edge of the deposit's last bin whose height is at least
+    /// `THICK_LAYERS` dx (a second layer's top, allowing a quarter spacing
+    /// of settling), m. Unlike `front` it ignores a trailing sheet one
+    /// particle thick.
+    pub fn thick_front(&self) -> Real {
+        let n = self.deposit_bins();
+        let thick = THICK_LAYERS * self.dx;
+        self.heights[..n]
+            .iter()
+            .rposition(|&h| h >= thick)
+            .map_or(0.0, |k| (k + 1) as Real * self.dx)
     }
 
     /// Height of the first bin (at the wall), m.
@@ -217,7 +234,10 @@ pub fn read_points(path: &std::path::Path) -> Result<Vec<(Real, Real)>, String> 
 /// reference where one is given.
 #[derive(Clone, Debug, Serialize, Default)]
 pub struct Headline {
+    /// The extent of the contiguous material (`Profile::front`).
     pub front_m: Real,
+    /// The extent of the deposit at least two particles thick (`Profile::thick_front`).
+    pub thick_front_m: Real,
     pub runout_ratio: Real,
     pub height_at_wall_m: Real,
     pub final_max_speed_m_s: Real,
@@ -229,6 +249,7 @@ pub struct Headline {
 pub struct ReferenceErrors {
     pub reference_front_m: Real,
     pub front_error_percent: Real,
+    pub thick_front_error_percent: Real,
     pub reference_height_at_wall_m: Real,
     pub height_at_wall_error_m: Real,
     pub surface_rms_m: Real,
@@ -255,6 +276,7 @@ impl ReferenceErrors {
         Self {
             reference_front_m: toe,
             front_error_percent: 100.0 * (surface.front() - toe) / toe,
+            thick_front_error_percent: 100.0 * (surface.thick_front() - toe) / toe,
             reference_height_at_wall_m: wall,
             height_at_wall_error_m: surface.height_at_wall() - wall,
             surface_rms_m: surface.rms_error(measured_surface),
@@ -268,6 +290,26 @@ impl ReferenceErrors {
 mod tests {
     use super::*;
     use crate::space::{Tensor3, Vector};
+
+    #[test]
+    fn thick_front_stops_where_the_deposit_thins_to_one_particle() {
+        // Two layers over x in [0, 0.1), then a sheet one particle thick to 0.2.
+        let dx = 0.01;
+        let mut soil = Soil::<2>::default();
+        let mut put = |x: Real, z: Real| {
+            soil.push(Vector::<2>::new(x, z), 1.0, 1.0, Tensor3::zeros(), 0);
+        };
+        for k in 0..20 {
+            let x = (k as Real + 0.5) * dx;
+            put(x, 0.5 * dx);
+            if k < 10 {
+                put(x, 1.5 * dx);
+            }
+        }
+        let p = Profile::surface(&soil, dx);
+        assert!((p.front() - 0.2).abs() < 1e-12);
+        assert!((p.thick_front() - 0.1).abs() < 1e-12);
+    }
 
     #[test]
     fn profile_front_ignores_thrown_particles() {
@@ -284,6 +326,8 @@ mod tests {
         soil.push(Vector::<2>::new(0.5, 0.005), 1.0, 1.0, Tensor3::zeros(), 0);
         let p = Profile::surface(&soil, 0.01);
         assert!((p.front() - 0.1).abs() < 1e-12);
+        // One particle thick everywhere: no thick deposit.
+        assert_eq!(p.thick_front(), 0.0);
         assert!((p.height_at_wall() - 0.01).abs() < 1e-12);
         assert!((p.height_at(0.05) - 0.01).abs() < 1e-12);
         assert_eq!(p.height_at(0.2), 0.0);

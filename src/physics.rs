@@ -9,33 +9,20 @@
 //!   + F_ij^n (R_i + R_j)] . grad_i W_ij + g`.
 //! - With the mu(I) rheology the stress in the momentum sum is `sigma + sigma_v`
 //!   (`material::MuI`), from a velocity-gradient pass over the same state.
+//! - `Pi_ij` is the dissipation of `dissipation`: the artificial or constant
+//!   viscosity, and optionally the dissipative pressure jump.
 //!
-//! Boundary particles (Bui et al. 2008 style, as PHYSICS.md section 6 suggests):
-//! in each soil-wall pair the wall side takes the soil particle's own density,
-//! stress and artificial stress (`rho_j = rho_i`, `sigma_j = sigma_i`,
-//! `R_j = R_i`), its mass is `rho_i dx^D`, and its velocity is the mirror image
-//! of the soil's: `v_j = -v_i` (no slip). For free slip the whole state is
-//! mirrored across the wall (`Side::mirror_image`): only the normal velocity and the
-//! wall shear stress change sign.
+//! Wall neighbours enter as images of the soil particle (`boundary`).
 
+use crate::boundary::{self, Walls};
+use crate::dissipation::{Dissipation, Viscosity, riemann_pi};
 use crate::kernel::Kernel;
 use crate::material::DruckerPrager;
 use crate::neighbours::CellList;
-use crate::particles::{Soil, State, Walls};
+use crate::particles::{Soil, State};
 use crate::space::{Matrix, Real, Sym3, Tensor3, Vector, embed, in_plane, symmetric_eigen};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-
-/// Velocity condition on walls and floors.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum WallCondition {
-    #[default]
-    NoSlip,
-    FreeSlip,
-    /// Free slip plus Coulomb friction by the case's friction law (`boundary`).
-    Friction,
-}
 
 /// Artificial stress against the tensile instability (Gray, Monaghan & Swift 2001).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -64,6 +51,9 @@ pub struct Model<'a, const D: usize> {
     pub artificial_stress: ArtificialStress,
     /// `1/W(dx)` for the artificial-stress factor F_ij.
     pub inv_w_dx: Real,
+    /// The form of the liquid-regime viscosity.
+    pub viscosity: Viscosity,
+    pub dissipation: Dissipation,
 }
 
 /// The time derivatives of one soil particle.
@@ -90,17 +80,17 @@ impl<const D: usize> Default for Rate<D> {
 /// One side of a pair, as the pair function sees it.
 #[derive(Clone, Copy, Debug)]
 pub struct Side<const D: usize> {
-    v: Vector<D>,
-    rho: Real,
+    pub(crate) v: Vector<D>,
+    pub(crate) rho: Real,
     /// The volume `V = m/rho` (the mass is `rho V`).
-    volume: Real,
+    pub(crate) volume: Real,
     /// The in-plane stress times the volume, `V sigma` (see `Sums`).
-    stress_volume: Matrix<D>,
+    pub(crate) stress_volume: Matrix<D>,
     /// Index into the material table (sound speed, viscosity alpha).
-    material: u16,
+    pub(crate) material: u16,
     /// Index of the particle's artificial stress in `Scratch::arts`, or
     /// `NO_ART` (most particles are compressed and have none).
-    art: u32,
+    pub(crate) art: u32,
 }
 
 /// `Side::art` of a particle without artificial stress.
@@ -108,43 +98,12 @@ const NO_ART: u32 = u32::MAX;
 /// `Side::art` of a particle the cheap test could not clear (pre-pass only).
 const MAYBE_ART: u32 = u32::MAX - 1;
 
-/// What a wall particle of volume `V_w` shows to a soil particle: the soil
-/// particle's density, and its velocity and stress extended across the wall.
-/// No slip: `v_j = -v_i`, `sigma_j = sigma_i`, `R_j = R_i`. Free slip: the
-/// mirror image under the reflection `M = I - 2 n n^T` of the wall normal,
-/// `v_j = M v_i`, `sigma_j = M sigma_i M`, `R_j = M R_i M`: the normal
-/// velocity reverses and so does the shear stress on the wall, which
-/// therefore exerts no tangential traction.
-impl<const D: usize> Side<D> {
-    /// The no-slip image (the same for every wall particle).
-    #[inline(always)]
-    fn no_slip_image(&self, wall_volume: Real) -> Side<D> {
-        Side {
-            v: -self.v,
-            volume: wall_volume,
-            stress_volume: self.stress_volume * (wall_volume / self.volume),
-            ..*self
-        }
-    }
-
-    /// The free-slip image under the reflection `m`.
-    #[inline(always)]
-    fn mirror_image(&self, m: &Matrix<D>, wall_volume: Real) -> Side<D> {
-        Side {
-            v: m * self.v,
-            volume: wall_volume,
-            stress_volume: m * self.stress_volume * m * (wall_volume / self.volume),
-            ..*self
-        }
-    }
-}
-
 /// What one pass over a particle's neighbours sums: `add` takes each pair
 /// inside the support, `x_ij = x_i - x_j` with `r^2 = |x_ij|^2 > 0`
 /// (inlined where `Neighbourhood::for_each` calls it, so that each pass
 /// compiles to loops without calls).
 /// `art_j` is j's artificial stress, where it has one.
-trait PairSum<const D: usize> {
+pub(crate) trait PairSum<const D: usize> {
     fn add(&mut self, xij: &Vector<D>, r2: Real, j: &Side<D>, art_j: Option<&Matrix<D>>);
     /// Called once before the wall neighbours.
     fn begin_walls(&mut self) {}
@@ -176,6 +135,8 @@ struct Sums<'a, 'm, const D: usize> {
     friction_normal: Vector<D>,
     /// Whether the walls' push is wanted (a case with friction walls).
     friction: bool,
+    /// Whether the wall neighbours are being added.
+    on_walls: bool,
 }
 
 impl<const D: usize> Sums<'_, '_, D> {
@@ -205,6 +166,7 @@ impl<const D: usize> PairSum<D> for Sums<'_, '_, D> {
     }
 
     fn begin_walls(&mut self) {
+        self.on_walls = true;
         if self.friction {
             self.before_walls = self.acceleration();
         }
@@ -300,25 +262,7 @@ impl<const D: usize> Neighbourhood<'_, D> {
             let j = &sides[j];
             sum.add(xij, r2, j, arts.get(j.art as usize))
         });
-        if !self.wall_cells.reaches(&xi) {
-            return;
-        }
-        let walls = self.walls;
-        let no_slip = me.no_slip_image(walls.volume);
-        sum.begin_walls();
-        inside(self.wall_cells, &xi, &walls.x, support, |j, xij, r2| {
-            let condition = walls.condition[j];
-            if condition == WallCondition::NoSlip {
-                return sum.add(xij, r2, &no_slip, my_art);
-            }
-            let n = &walls.normal[j];
-            if condition == WallCondition::Friction {
-                sum.friction_wall(n);
-            }
-            let m = Matrix::<D>::identity() - n * n.transpose() * 2.0;
-            let art = my_art.map(|r| m * r * m);
-            sum.add(xij, r2, &me.mirror_image(&m, walls.volume), art.as_ref())
-        });
+        boundary::add_images(self.walls, self.wall_cells, &xi, me, my_art, support, sum);
     }
 }
 
@@ -335,7 +279,7 @@ struct Gathered<'a, const D: usize> {
 /// a batch first, to take the unpredictable test out of the pair loop's
 /// branches, measured 3 % faster in 3D and 7 % slower in 2D: not done.
 #[inline(always)]
-fn inside<const D: usize>(
+pub(crate) fn inside<const D: usize>(
     cells: &CellList<D>,
     x: &Vector<D>,
     positions: &[Vector<D>],
@@ -385,19 +329,19 @@ impl<const D: usize> Model<'_, D> {
         sums.volume_gradient += grad * j.volume;
         sums.stress_force += j.stress_volume * grad;
         let vx = vij.dot(xij);
-        if vx < 0.0 {
-            let h = self.kernel.h();
-            // Pi_ij = -alpha c_ij mu_ij / rho_ij, mu_ij = h v_ij.x_ij/(r^2 + 0.01 h^2),
-            // with the means alpha, c, rho of the pair (one division).
-            let (mi, mj) = (
-                &self.materials[i.material as usize],
-                &self.materials[j.material as usize],
-            );
-            let pi = -(mi.viscosity_alpha + mj.viscosity_alpha)
-                * (mi.sound_speed + mj.sound_speed)
-                * h
-                * vx
-                / (2.0 * (r2 + 0.01 * h * h) * (i.rho + j.rho));
+        let (mi, mj) = (
+            &self.materials[i.material as usize],
+            &self.materials[j.material as usize],
+        );
+        if !sums.on_walls || self.dissipation.wall_viscosity {
+            let pi = self
+                .viscosity
+                .pi::<D>(mi, mj, vx, r2, i.rho + j.rho, self.kernel.h());
+            sums.acc -= grad * (mass * pi);
+        }
+        if self.dissipation.riemann {
+            let limiter = self.dissipation.riemann_limiter;
+            let pi = riemann_pi(mi, mj, (i.rho, j.rho), vx, r, limiter);
             sums.acc -= grad * (mass * pi);
         }
         if sums.my_art.is_some() || art_j.is_some() {
@@ -534,6 +478,7 @@ impl<const D: usize> Model<'_, D> {
                 before_walls: Vector::<D>::zeros(),
                 friction_normal: Vector::<D>::zeros(),
                 friction,
+                on_walls: false,
             };
             around.for_each(i, &gathered, &mut sums);
             let material = self.materials[soil.material[i] as usize].at_speed(me.v.norm());

@@ -348,6 +348,7 @@ impl<'a, const D: usize> Runner<'a, D> {
             sim.lost_volume,
             &mean_speeds,
             &sim.case.output,
+            sim.case.resolution.dx,
         ))
     }
 
@@ -395,6 +396,7 @@ impl<'a, const D: usize> Runner<'a, D> {
         .map_err(|e| anyhow::anyhow!("profile.png: {e}"))?;
         Ok(Headline {
             front_m: surface.front(),
+            thick_front_m: surface.thick_front(),
             runout_ratio: (surface.front() - sim.case.column().length) / sim.case.column().length,
             height_at_wall_m: surface.height_at_wall(),
             final_max_speed_m_s: sim.max_speed(),

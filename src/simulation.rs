@@ -1,12 +1,14 @@
 //! A simulation: the particles of a case, its materials and numerics, and the
 //! clock. Built from a `Case`, advanced by the integrator.
 
+use crate::boundary::{WallCondition, Walls};
 use crate::case::{Case, geometry};
+use crate::dissipation::Viscosity;
 use crate::kernel::Kernel;
 use crate::material::DruckerPrager;
 use crate::neighbours::CellList;
-use crate::particles::{Soil, State, Walls};
-use crate::physics::{Model, Rate, Scratch, WallCondition};
+use crate::particles::{Soil, State};
+use crate::physics::{Model, Rate, Scratch};
 use crate::space::{Real, Vector};
 use crate::terrain::site::{self, Bed, Map};
 
@@ -193,6 +195,8 @@ impl<const D: usize> Simulation<D> {
             gravity: case.gravity::<D>(),
             artificial_stress: case.numerics.artificial_stress,
             inv_w_dx: 1.0 / kernel.w(case.resolution.dx),
+            viscosity: Viscosity::of(materials),
+            dissipation: case.dissipation,
         }
     }
 

@@ -25,7 +25,7 @@ use std::time::Instant;
 /// Jop, Forterre & Pouliquen (2006), mu_2 = tan(32.76 deg) = 0.64, I0 = 0.279;
 /// mu_s is the Drucker-Prager friction of each case (see `material::MuI`).
 const MU_I: [&str; 3] = [
-    "material.viscosity_alpha=0.0",
+    "material.kinematic_viscosity=0.0",
     "material.mu_i.mu_2=0.64",
     "material.mu_i.i0=0.28",
 ];
@@ -139,7 +139,8 @@ fn suite() -> Vec<Entry> {
             "nguyen2017-alpha0.1",
             "nguyen2017.toml",
             Viscosity,
-            &["material.viscosity_alpha=0.1"],
+            // alpha = 0.1 at the paper's resolution (the case file says how).
+            &["material.kinematic_viscosity=9.31e-4"],
             0.005,
             true,
         ),
@@ -346,6 +347,14 @@ fn metrics(d: &Done) -> Vec<Metric> {
                 true,
             ));
             out.push(m(
+                "final front, deposit two particles thick",
+                "m",
+                h.thick_front_m,
+                Some(r.reference_front_m),
+                None,
+                true,
+            ));
+            out.push(m(
                 "final height at the wall",
                 "m",
                 h.height_at_wall_m,
@@ -374,6 +383,14 @@ fn metrics(d: &Done) -> Vec<Metric> {
         }
         None => {
             out.push(m("final front", "m", h.front_m, None, None, false));
+            out.push(m(
+                "final front, deposit two particles thick",
+                "m",
+                h.thick_front_m,
+                None,
+                None,
+                false,
+            ));
             out.push(m(
                 "final height at the wall",
                 "m",

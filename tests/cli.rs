@@ -218,9 +218,6 @@ fn assert_valid_vtu(path: &Path, points: usize) {
     assert!(bytes.ends_with(b"</AppendedData></VTKFile>\n"));
 }
 
-/// The shipped Bui case at 4x the paper's spacing (800 soil particles): the run
-/// completes, writes every output, and its toe lands within 5 % of the measured
-/// 0.442 m with a surface RMS under 4 mm (measured at this resolution: +0.6 %, 2.9 mm).
 /// The quick validation suite (what CI runs of `talus validate`): every run
 /// completes, every metric stays in its band, the report and its plots are
 /// written, and a run folder holds every output of a run.

@@ -2,7 +2,7 @@
 
 mod common;
 
-use talus::particles::Walls;
+use talus::boundary::Walls;
 use talus::simulation::Simulation;
 use talus::space::{Real, Vector};
 

@@ -4,7 +4,8 @@
 //! walls at y = 0 and y = width in 3D).
 
 use super::{Case, InitialState};
-use crate::particles::{Soil, Walls};
+use crate::boundary::Walls;
+use crate::particles::Soil;
 use crate::space::{Real, Tensor3, Vector};
 
 /// Extent of the tank interior: `[0, length] x [0, width] x [0, height]`

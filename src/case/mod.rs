@@ -7,9 +7,11 @@ pub mod geometry;
 pub mod site;
 
 use crate::boundary::FrictionLaw;
+use crate::boundary::WallCondition;
+use crate::dissipation::Dissipation;
 use crate::kernel::KernelKind;
 use crate::material::{DpFit, MaterialParams, MuI};
-use crate::physics::{ArtificialStress, WallCondition};
+use crate::physics::ArtificialStress;
 use crate::space::{Real, Vector};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -48,6 +50,9 @@ pub struct Case {
     pub release: Option<site::Release>,
     #[serde(default)]
     pub boundary: BoundarySettings,
+    /// Dissipation terms beside the material's viscosity (`dissipation`).
+    #[serde(default)]
+    pub dissipation: Dissipation,
     #[serde(default)]
     pub initial_stress: InitialStress,
     /// Parameter changes at given times, applied in time order.
@@ -228,6 +233,7 @@ pub struct Stage {
     pub cohesion: Option<Real>,
     pub dilatancy_angle: Option<Real>,
     pub viscosity_alpha: Option<Real>,
+    pub kinematic_viscosity: Option<Real>,
 }
 
 impl Stage {
@@ -240,7 +246,8 @@ impl Stage {
             friction_angle: self.friction_angle.unwrap_or(m.friction_angle),
             cohesion: self.cohesion.unwrap_or(m.cohesion),
             dilatancy_angle: self.dilatancy_angle.unwrap_or(m.dilatancy_angle),
-            viscosity_alpha: self.viscosity_alpha.unwrap_or(m.viscosity_alpha),
+            viscosity_alpha: self.viscosity_alpha.or(m.viscosity_alpha),
+            kinematic_viscosity: self.kinematic_viscosity.or(m.kinematic_viscosity),
             mu_i: m.mu_i.clone(),
             friction_law: m.friction_law,
         }
@@ -534,6 +541,11 @@ impl Case {
                 self.numerics.artificial_stress.n,
                 Range::Positive,
             ),
+            (
+                "dissipation.riemann_limiter",
+                self.dissipation.riemann_limiter,
+                Range::Positive,
+            ),
         ]
         .into_iter()
         .map(|(k, v, r)| (k.to_string(), v, r))
@@ -613,6 +625,21 @@ impl Case {
             .unwrap_or(DpFit::default_for(self.dimension));
         let materials = std::iter::once(("material".to_string(), self.material.clone()));
         for (prefix, m) in materials.chain(staged) {
+            match (m.viscosity_alpha, m.kinematic_viscosity) {
+                (Some(_), Some(_)) => {
+                    return Err(format!(
+                        "key `{prefix}.kinematic_viscosity`: given with `{prefix}.viscosity_alpha`, \
+                         expected one of them"
+                    ));
+                }
+                (None, None) => {
+                    return Err(format!(
+                        "key `{prefix}.viscosity_alpha`: missing, expected it (the artificial \
+                         viscosity of Eq. 17) or `{prefix}.kinematic_viscosity` (m^2/s)"
+                    ));
+                }
+                _ => {}
+            }
             if m.mu_i.is_some() && m.friction_law.is_some() {
                 return Err(format!(
                     "key `{prefix}.friction_law`: given with `{prefix}.mu_i`, expected one of them"
@@ -783,9 +810,16 @@ fn material_checks(prefix: &str, m: &MaterialParams) -> Vec<(String, Real, Range
             m.dilatancy_angle,
             Range::Closed(0.0, m.friction_angle),
         ),
-        (k("viscosity_alpha"), m.viscosity_alpha, Range::NonNegative),
     ]
     .into_iter()
+    .chain(
+        [
+            ("viscosity_alpha", m.viscosity_alpha),
+            ("kinematic_viscosity", m.kinematic_viscosity),
+        ]
+        .into_iter()
+        .filter_map(|(name, v)| v.map(|v| (k(name), v, Range::NonNegative))),
+    )
     .chain(
         m.friction_law
             .iter()

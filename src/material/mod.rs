@@ -71,8 +71,18 @@ pub struct MaterialParams {
     /// Dilatancy angle psi, degrees (0: no volume change at failure).
     #[serde(default)]
     pub dilatancy_angle: Real,
-    /// Artificial viscosity alpha of Eq. 17, the liquid-regime rheology.
-    pub viscosity_alpha: Real,
+    /// Artificial viscosity alpha of Eq. 17, the liquid-regime rheology as
+    /// the paper writes it: it acts on approaching pairs only, and its
+    /// viscosity `alpha c_s h / (2(D+2))` shrinks with the resolution.
+    /// Exactly one of this and `kinematic_viscosity` is given.
+    #[serde(default)]
+    pub viscosity_alpha: Option<Real>,
+    /// The liquid-regime rheology as a constant kinematic viscosity nu, m^2/s,
+    /// held in physical units whatever the resolution (`physics`: the same
+    /// pair term with `alpha c_s h` replaced by `2(D+2) nu`, on approaching
+    /// and separating pairs alike).
+    #[serde(default)]
+    pub kinematic_viscosity: Option<Real>,
     /// The mu(I) rheology, in place of (or beside) the artificial viscosity.
     #[serde(default)]
     pub mu_i: Option<MuIParams>,
@@ -97,7 +107,10 @@ pub struct DruckerPrager {
     pub k_c: Real,
     /// P-wave speed `c_s = sqrt((4G/3 + K)/rho)`, the speed of Eq. 17 and of the CFL limit.
     pub sound_speed: Real,
+    /// alpha of Eq. 17 (0 with a constant viscosity).
     pub viscosity_alpha: Real,
+    /// The constant kinematic viscosity nu, m^2/s (0 with alpha).
+    pub kinematic_viscosity: Real,
     pub mu_i: Option<MuI>,
     /// With a velocity-weakening friction: the law, and what refits the cone.
     pub friction_law: Option<(FrictionLaw, DpFit, Real)>,
@@ -117,7 +130,8 @@ impl DruckerPrager {
             alpha_psi,
             k_c,
             sound_speed: ((4.0 * shear / 3.0 + bulk) / p.density).sqrt(),
-            viscosity_alpha: p.viscosity_alpha,
+            viscosity_alpha: p.viscosity_alpha.unwrap_or(0.0),
+            kinematic_viscosity: p.kinematic_viscosity.unwrap_or(0.0),
             mu_i: p.mu_i.as_ref().map(|m| MuI::new(m, alpha_phi)),
             friction_law: p.friction_law.map(|law| (law, fit, p.cohesion)),
         }
@@ -222,7 +236,8 @@ mod tests {
                 friction_angle: 19.8,
                 cohesion: 0.0,
                 dilatancy_angle: 0.0,
-                viscosity_alpha: 0.1,
+                viscosity_alpha: Some(0.1),
+                kinematic_viscosity: None,
                 mu_i: None,
                 friction_law: None,
             },

@@ -110,7 +110,8 @@ mod tests {
             friction_angle: 22.9,
             cohesion: 0.0,
             dilatancy_angle: 0.0,
-            viscosity_alpha: 0.0,
+            viscosity_alpha: Some(0.0),
+            kinematic_viscosity: None,
             mu_i: None,
             friction_law: None,
         };

@@ -19,6 +19,7 @@
 
 use super::plot;
 use crate::case::OutputSettings;
+use crate::measure::THICK_LAYERS;
 use crate::particles::Soil;
 use crate::space::{Real, Vector};
 use crate::terrain::raster::Raster;
@@ -226,6 +227,10 @@ pub struct FieldResults {
     /// Horizontal distance from the top of the source to the farthest cell
     /// of the final deposit thicker than the threshold, m.
     pub runout_m: Real,
+    /// The same to the farthest cell of the deposit at least two particles
+    /// thick (depth >= `measure::THICK_LAYERS` dx), m: unlike `runout_m` it
+    /// ignores a trailing sheet one particle thick.
+    pub runout_thick_m: Real,
     /// Height of the top of the source above the terrain at that cell, m.
     pub drop_height_m: Real,
     /// `drop_height / runout` (the Fahrboeschung).
@@ -283,9 +288,34 @@ pub fn cell_of(grid: &Raster, x: Real, y: Real) -> Option<usize> {
     inside.then(|| (grid.nrows - 1 - from_bottom as usize) * grid.ncols + col as usize)
 }
 
+/// The horizontal distance from the top of the source to the farthest cell
+/// whose `depth` exceeds `threshold`, and that cell's centre and terrain height.
+fn farthest(map: &Map, depth: &[Real], threshold: Real) -> (Real, [Real; 3]) {
+    let g = &map.ground;
+    let [sx, sy, _] = map.source_top;
+    let mut best = (0.0, map.source_top);
+    for row in 0..g.nrows {
+        for col in 0..g.ncols {
+            let k = row * g.ncols + col;
+            if depth[k] <= threshold {
+                continue;
+            }
+            let (x, y) = g.centre(row, col);
+            let y = if g.nrows > 1 { y } else { sy };
+            let d = (x - sx).hypot(y - sy);
+            if d > best.0 {
+                best = (d, [x, y, g.values[k]]);
+            }
+        }
+    }
+    best
+}
+
 impl FieldResults {
     /// `released_volume` is the soil's volume at the start, `lost_volume`
-    /// what left the terrain; `mean_speeds` (t, mean speed) the series' rows.
+    /// what left the terrain; `mean_speeds` (t, mean speed) the series' rows;
+    /// `dx` the particle spacing.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         map: &Map,
         maps: &HazardMaps,
@@ -294,30 +324,15 @@ impl FieldResults {
         lost_volume: Real,
         mean_speeds: &[(Real, Real)],
         output: &OutputSettings,
+        dx: Real,
     ) -> FieldResults {
         let rest_speed = output.rest_speed;
         let g = &map.ground;
         let area = g.cell * if g.nrows > 1 { g.cell } else { 1.0 };
-        let [sx, sy, sz] = map.source_top;
-        let mut toe = [sx, sy, sz];
-        let mut runout: Real = 0.0;
-        for row in 0..g.nrows {
-            for col in 0..g.ncols {
-                let k = row * g.ncols + col;
-                if deposit.depth[k] <= maps.threshold {
-                    continue;
-                }
-                let (x, y) = g.centre(row, col);
-                let y = if g.nrows > 1 { y } else { sy };
-                let d = (x - sx).hypot(y - sy);
-                if d > runout {
-                    runout = d;
-                    toe = [x, y, g.values[k]];
-                }
-            }
-        }
+        let (runout, toe) = farthest(map, &deposit.depth, maps.threshold);
+        let (runout_thick, _) = farthest(map, &deposit.depth, THICK_LAYERS * dx);
         let count = |f: &dyn Fn(usize) -> bool| (0..g.values.len()).filter(|&k| f(k)).count();
-        let drop = sz - toe[2];
+        let drop = map.source_top[2] - toe[2];
         let rest_from = mean_speeds
             .iter()
             .rposition(|&(_, v)| v >= rest_speed)
@@ -325,6 +340,7 @@ impl FieldResults {
         FieldResults {
             depth_threshold_m: maps.threshold,
             runout_m: runout,
+            runout_thick_m: runout_thick,
             drop_height_m: drop,
             h_over_l: drop / runout,
             impacted_area_m2: count(&|k| maps.max_depth[k] > maps.threshold) as Real * area,

@@ -10,7 +10,8 @@ pub mod plot;
 pub mod summary;
 pub mod vtk;
 
-use crate::particles::{Soil, Walls};
+use crate::boundary::Walls;
+use crate::particles::Soil;
 use crate::space::{Real, Tensor3, Vector};
 use std::io::Write;
 use std::path::Path;

@@ -11,8 +11,7 @@
 //! the kernel). Each particle's normal is the surface normal above it.
 
 use super::field::{Field, normal};
-use crate::particles::Walls;
-use crate::physics::WallCondition;
+use crate::boundary::{WallCondition, Walls};
 use crate::space::{Real, Vector};
 
 /// Boundary particles under the surface `z = surface(plan)` over the plan

@@ -22,10 +22,11 @@
 use super::field::{Bilinear, Cells, Field, Table, interpolate};
 use super::particles::{below, plan_lattice};
 use super::raster::Raster;
+use crate::boundary::Walls;
 use crate::case::site::{Release, Terrain};
 use crate::case::{Case, InitialState};
 use crate::output::hazard::cell_of;
-use crate::particles::{Soil, Walls};
+use crate::particles::Soil;
 use crate::space::{Real, Tensor3, Vector};
 use std::path::Path;
 

@@ -1,0 +1,71 @@
+//! What a wall particle of volume `V_w` shows to a soil particle: the soil
+//! particle's density, and its velocity and stress extended across the wall.
+//! No slip: `v_j = -v_i`, `sigma_j = sigma_i`, `R_j = R_i`. Free slip (and
+//! friction): the mirror image under the reflection `M = I - 2 n n^T` of the
+//! wall normal, `v_j = M v_i`, `sigma_j = M sigma_i M`, `R_j = M R_i M`: the
+//! normal velocity reverses and so does the shear stress on the wall, which
+//! therefore exerts no tangential traction (mirroring the velocity alone left
+//! a shear traction that made particles along free-slip walls jitter). The
+//! images need no wall state and no extra pass.
+
+use super::{WallCondition, Walls};
+use crate::neighbours::CellList;
+use crate::physics::{PairSum, Side, inside};
+use crate::space::{Matrix, Real, Vector};
+
+impl<const D: usize> Side<D> {
+    /// The no-slip image (the same for every wall particle).
+    #[inline(always)]
+    fn no_slip_image(&self, wall_volume: Real) -> Side<D> {
+        Side {
+            v: -self.v,
+            volume: wall_volume,
+            stress_volume: self.stress_volume * (wall_volume / self.volume),
+            ..*self
+        }
+    }
+
+    /// The free-slip image under the reflection `m`.
+    #[inline(always)]
+    fn mirror_image(&self, m: &Matrix<D>, wall_volume: Real) -> Side<D> {
+        Side {
+            v: m * self.v,
+            volume: wall_volume,
+            stress_volume: m * self.stress_volume * m * (wall_volume / self.volume),
+            ..*self
+        }
+    }
+}
+
+/// Adds the image of every wall particle inside the support of the soil
+/// particle `me` at `xi` (with artificial stress `my_art`) to `sum`, in a
+/// fixed order; friction walls also report their normals.
+#[inline(always)]
+pub(crate) fn add_images<const D: usize>(
+    walls: &Walls<D>,
+    wall_cells: &CellList<D>,
+    xi: &Vector<D>,
+    me: &Side<D>,
+    my_art: Option<&Matrix<D>>,
+    support: Real,
+    sum: &mut impl PairSum<D>,
+) {
+    if !wall_cells.reaches(xi) {
+        return;
+    }
+    let no_slip = me.no_slip_image(walls.volume);
+    sum.begin_walls();
+    inside(wall_cells, xi, &walls.x, support, |j, xij, r2| {
+        let condition = walls.condition[j];
+        if condition == WallCondition::NoSlip {
+            return sum.add(xij, r2, &no_slip, my_art);
+        }
+        let n = &walls.normal[j];
+        if condition == WallCondition::Friction {
+            sum.friction_wall(n);
+        }
+        let m = Matrix::<D>::identity() - n * n.transpose() * 2.0;
+        let art = my_art.map(|r| m * r * m);
+        sum.add(xij, r2, &me.mirror_image(&m, walls.volume), art.as_ref())
+    });
+}

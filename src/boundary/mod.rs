@@ -1,0 +1,42 @@
+//! The boundary: fixed wall and terrain particles, what they show the soil
+//! (images), the basal friction they apply, and the terrain contact that
+//! catches what gets past them (PHYSICS.md section 6). One mechanism serves
+//! the tank walls of laboratory cases and the terrain of field cases: both
+//! are `Walls`, both take one of the `WallCondition`s, and friction acts on
+//! the walls' normal push in both.
+//!
+//! - `images`: in each soil-wall pair the wall side is an image of the soil
+//!   particle (Bui et al. 2008 style, as PHYSICS.md section 6 suggests):
+//!   its density, stress and artificial stress, and its velocity reversed
+//!   (no slip) or mirrored across the wall (free slip, friction).
+//! - `friction`: the friction laws and the Coulomb impulse on the normal push.
+//! - `contact`: field cases: a particle that has sunk into the terrain is put
+//!   back on it, its velocity into the ground taken out, and the same
+//!   friction law applied to the impulse that stopped it.
+//!
+//! Which dissipation acts on wall pairs is `dissipation`'s.
+
+pub mod contact;
+pub mod friction;
+mod images;
+mod walls;
+
+pub use friction::FrictionLaw;
+pub(crate) use images::add_images;
+pub use walls::Walls;
+
+use serde::{Deserialize, Serialize};
+
+/// Velocity condition on walls and floors.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum WallCondition {
+    /// The image's velocity is `-v_i`: the wall drags through the viscosity.
+    #[default]
+    NoSlip,
+    /// The image is the mirror image: no tangential traction.
+    FreeSlip,
+    /// Free slip plus Coulomb friction on the normal push by the case's
+    /// friction law (`friction`).
+    Friction,
+}
