@@ -329,17 +329,22 @@ impl<const D: usize> Model<'_, D> {
         sums.volume_gradient += grad * j.volume;
         sums.stress_force += j.stress_volume * grad;
         let vx = vij.dot(xij);
-        let (mi, mj) = (
-            &self.materials[i.material as usize],
-            &self.materials[j.material as usize],
-        );
-        if !sums.on_walls || self.dissipation.wall_viscosity {
+        let materials = || {
+            (
+                &self.materials[i.material as usize],
+                &self.materials[j.material as usize],
+            )
+        };
+        let viscous = !sums.on_walls || self.dissipation.wall_viscosity;
+        if viscous && (vx < 0.0 || self.viscosity == Viscosity::Constant) {
+            let (mi, mj) = materials();
             let pi = self
                 .viscosity
                 .pi::<D>(mi, mj, vx, r2, i.rho + j.rho, self.kernel.h());
             sums.acc -= grad * (mass * pi);
         }
         if self.dissipation.riemann {
+            let (mi, mj) = materials();
             let limiter = self.dissipation.riemann_limiter;
             let pi = riemann_pi(mi, mj, (i.rho, j.rho), vx, r, limiter);
             sums.acc -= grad * (mass * pi);

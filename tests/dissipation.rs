@@ -1,11 +1,10 @@
 //! The dissipation terms (`src/dissipation.rs`) in the whole solver: the
 //! constant viscosity is a viscosity in physical units (the same decay at
-//! every resolution, the one the Navier-Stokes equations give), the
-//! artificial viscosity is not, and every term conserves momentum.
+//! every resolution, near the one the Navier-Stokes equations give), the
+//! artificial viscosity is not. (Momentum: `tests/physics.rs`.)
 
 mod common;
 
-use talus::boundary::Walls;
 use talus::simulation::Simulation;
 use talus::space::{Real, Vector};
 
@@ -124,42 +123,4 @@ fn artificial_viscosity_is_half_of_monaghans_and_weakens_as_the_resolution_refin
     );
     // Its viscosity is proportional to h: halving dx about halves the decay.
     assert!(fine < 0.7 * coarse, "coarse {coarse}, fine {fine}");
-}
-
-/// Without walls and gravity, every dissipation term is pair-antisymmetric:
-/// momentum is conserved to rounding.
-#[test]
-fn dissipation_terms_conserve_momentum() {
-    let case = common::case(
-        &common::COLUMN_2D.replace("viscosity_alpha = 0.1\n", ""),
-        &[
-            "material.kinematic_viscosity=1e-3",
-            "dissipation.riemann=true",
-            "numerics.gravity=0.0",
-            "initial_stress.state=\"zero\"",
-        ],
-    );
-    let mut sim = Simulation::<2>::new(case).unwrap();
-    sim.set_walls(Walls::default());
-    let mut seed: u64 = 7;
-    for i in 0..sim.soil.len() {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        let a = (seed >> 11) as Real / (1u64 << 53) as Real;
-        let x = sim.soil.x[i];
-        // Spreading and shearing, plus noise: pairs approach and separate.
-        sim.soil.v[i] = Vector::<2>::new(x[0] - 2.0 * x[1], (a - 0.5) * 0.2);
-    }
-    let p0 = sim.momentum();
-    let scale: Real = (0..sim.soil.len())
-        .map(|i| sim.soil.mass[i] * sim.soil.v[i].norm())
-        .sum();
-    run_to(&mut sim, 0.01);
-    let p1 = sim.momentum();
-    println!(
-        "momentum drift {:.2e} of sum m|v|",
-        (p1 - p0).norm() / scale
-    );
-    assert!((p1 - p0).norm() < 1e-11 * scale, "momentum {p0} -> {p1}");
 }

@@ -369,12 +369,12 @@ fn bad_terrain_input_is_a_clear_error_and_overwrites_nothing() {
     );
 }
 
-/// Terrain contact: soil thrown at the ground at 100 m/s, without the
-/// stress that the wall images push back with, stays above the terrain
-/// (never more than half a spacing under its surface).
-#[test]
-fn soil_thrown_at_the_terrain_does_not_go_through() {
-    let text = r#"
+/// A layer of soil 4 m long and 2 m thick over flat ground (a profile
+/// from x = 0 to 60 m), no initial stress, thrown at velocity `v`, with the
+/// terrain's `[boundary]` table given.
+fn thrown(boundary: &str, v: [f64; 2]) -> talus::simulation::Simulation<2> {
+    let text = format!(
+        r#"
 name = "throw"
 dimension = 2
 [resolution]
@@ -388,17 +388,29 @@ poisson_ratio = 0.3
 friction_angle = 30.0
 viscosity_alpha = 0.1
 [terrain]
-profile = [[0.0, 0.0], [20.0, 0.0]]
+profile = [[0.0, 0.0], [60.0, 0.0]]
 [release]
 thickness_profile = [[8.0, 2.0], [12.0, 2.0]]
 [initial_stress]
 state = "zero"
-"#;
-    let case = talus::case::Case::parse(text, "throw.toml", Path::new("."), &[]).unwrap();
+[boundary]
+{boundary}
+"#
+    );
+    let case = talus::case::Case::parse(&text, "throw.toml", Path::new("."), &[]).unwrap();
     let mut sim = talus::simulation::Simulation::<2>::new(case).unwrap();
-    for v in sim.soil.v.iter_mut() {
-        v[1] = -100.0;
+    for u in sim.soil.v.iter_mut() {
+        *u = talus::space::Vector::<2>::new(v[0], v[1]);
     }
+    sim
+}
+
+/// Terrain contact: soil thrown at the ground at 100 m/s, without the
+/// stress that the wall images push back with, stays above the terrain
+/// (never more than half a spacing under its surface).
+#[test]
+fn soil_thrown_at_the_terrain_does_not_go_through() {
+    let mut sim = thrown("", [0.0, -100.0]);
     let mut lowest: f64 = 0.0;
     while sim.time < 0.08 {
         sim.step().expect("no divergence");
@@ -406,6 +418,29 @@ state = "zero"
     }
     assert_eq!(sim.soil.len(), 32, "particles were lost");
     assert!(lowest >= -0.25 - 1e-9, "a particle reached z = {lowest}");
+}
+
+/// Terrain contact with friction: soil thrown down onto the ground at 45
+/// degrees (100 m/s down, 100 m/s along) loses its sliding speed by the
+/// Coulomb law of the terrain (mu 0.5: the contact impulse alone can take
+/// 50 m/s; measured 40 m/s kept, 86 m/s without the contact's friction),
+/// where on a free-slip terrain it keeps it.
+#[test]
+fn soil_thrown_onto_a_friction_terrain_loses_its_sliding_speed() {
+    let along = |boundary: &str| -> f64 {
+        let mut sim = thrown(boundary, [100.0, -100.0]);
+        while sim.time < 0.05 {
+            sim.step().expect("no divergence");
+        }
+        sim.soil.v.iter().map(|v| v[0]).sum::<f64>() / sim.soil.len() as f64
+    };
+    let slip = along("condition = \"free_slip\"");
+    let rough = along("condition = \"friction\"\nfriction = { law = \"coulomb\", mu = 0.5 }");
+    println!(
+        "mean speed along the ground after impact: free slip {slip:.1} m/s, mu 0.5 {rough:.1} m/s"
+    );
+    assert!(slip > 80.0, "free slip kept {slip} m/s");
+    assert!(rough < slip - 40.0, "friction kept {rough} m/s of {slip}");
 }
 
 /// A GeoTIFF DEM gives GeoTIFF hazard rasters with its georeference.

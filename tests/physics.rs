@@ -125,47 +125,59 @@ fn column_at_rest_stays_at_rest() {
 }
 
 /// Without walls and gravity, the pair forces are antisymmetric: total momentum
-/// is conserved to rounding while the block deforms plastically; mass is constant.
+/// is conserved to rounding while the block deforms plastically; mass is
+/// constant. Checked with the paper's artificial viscosity and with the
+/// constant viscosity plus the dissipative pressure jump (`dissipation`).
 #[test]
 fn momentum_and_mass_are_conserved() {
-    let case = common::case(
-        common::COLUMN_2D,
-        &["numerics.gravity=0.0", "initial_stress.state=\"zero\""],
-    );
-    let mut sim = Simulation::<2>::new(case).unwrap();
-    sim.set_walls(Walls::default());
-    let mut seed: u64 = 99;
-    for i in 0..sim.soil.len() {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        let a = (seed >> 11) as Real / (1u64 << 53) as Real;
-        let x = sim.soil.x[i];
-        // A shearing, spinning, expanding field plus noise.
-        sim.soil.v[i] = Vector::<2>::new(2.0 * x[1] - x[0], 0.5 * x[0] + (a - 0.5) * 0.1);
+    let constant = common::COLUMN_2D.replace("viscosity_alpha = 0.1\n", "");
+    for (text, dissipation) in [
+        (common::COLUMN_2D, &[][..]),
+        (
+            constant.as_str(),
+            &[
+                "material.kinematic_viscosity=1e-3",
+                "dissipation.riemann=true",
+            ][..],
+        ),
+    ] {
+        let mut set = vec!["numerics.gravity=0.0", "initial_stress.state=\"zero\""];
+        set.extend_from_slice(dissipation);
+        let mut sim = Simulation::<2>::new(common::case(text, &set)).unwrap();
+        sim.set_walls(Walls::default());
+        let mut seed: u64 = 99;
+        for i in 0..sim.soil.len() {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let a = (seed >> 11) as Real / (1u64 << 53) as Real;
+            let x = sim.soil.x[i];
+            // A shearing, spinning, expanding field plus noise.
+            sim.soil.v[i] = Vector::<2>::new(2.0 * x[1] - x[0], 0.5 * x[0] + (a - 0.5) * 0.1);
+        }
+        let p0 = sim.momentum();
+        let m0: Real = sim.soil.mass.iter().sum();
+        let scale: Real = sim
+            .soil
+            .mass
+            .iter()
+            .zip(&sim.soil.v)
+            .map(|(m, v)| m * v.norm())
+            .sum();
+        run_to(&mut sim, 0.02);
+        let p1 = sim.momentum();
+        let m1: Real = sim.soil.mass.iter().sum();
+        println!(
+            "{dissipation:?}: momentum drift {:.2e} of sum m|v|",
+            (p1 - p0).norm() / scale
+        );
+        assert!((p1 - p0).norm() < 1e-11 * scale, "momentum {p0} -> {p1}");
+        assert_eq!(m0, m1);
+        assert!(
+            sim.soil.adps.iter().any(|&e| e > 0.0),
+            "the block should yield somewhere"
+        );
     }
-    let p0 = sim.momentum();
-    let m0: Real = sim.soil.mass.iter().sum();
-    let scale: Real = sim
-        .soil
-        .mass
-        .iter()
-        .zip(&sim.soil.v)
-        .map(|(m, v)| m * v.norm())
-        .sum();
-    run_to(&mut sim, 0.02);
-    let p1 = sim.momentum();
-    let m1: Real = sim.soil.mass.iter().sum();
-    println!(
-        "momentum drift {:.2e} of sum m|v|",
-        (p1 - p0).norm() / scale
-    );
-    assert!((p1 - p0).norm() < 1e-11 * scale, "momentum {p0} -> {p1}");
-    assert_eq!(m0, m1);
-    assert!(
-        sim.soil.adps.iter().any(|&e| e > 0.0),
-        "the block should yield somewhere"
-    );
 }
 
 /// In a closed tank without gravity, stirred soil keeps its mass, stays inside
