@@ -29,9 +29,9 @@
 //!   the linearised (acoustic) Riemann problem between the two particles,
 //!   `p_d = -Z u min(beta |u| / c, 1)`, `u = v_ij.x_ij / r` (the normal
 //!   relative speed, positive when separating), `Z = rho_ij c_ij` the pair's
-//!   acoustic impedance and beta the limiter (20), as SPHinXsys uses it for
-//!   granular continua (Zhang, Rezavand & Hu 2021 low-dissipation Riemann
-//!   solver; Feng, Zhang et al. 2024 for soil): `Pi_ij = p_d/(rho_i rho_j)`.
+//!   acoustic impedance and beta the limiter (20): the low-dissipation
+//!   Riemann solver of Zhang, Hu & Adams (2017, J. Comput. Phys. 335), as
+//!   SPHinXsys applies it to granular continua; `Pi_ij = p_d/(rho_i rho_j)`.
 //!   Quadratic in u below `c/beta`, so slow deformation keeps nearly all its
 //!   energy; it acts on separating pairs as well as approaching ones.
 //!
