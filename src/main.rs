@@ -223,7 +223,7 @@ fn execute(command: Command) -> anyhow::Result<()> {
             print!("{}", talus::bench::format_table(&rows));
             if let Some(path) = json {
                 let text = serde_json::to_string_pretty(&rows)?;
-                talus::output::atomic_write(&path, |w| w.write_all(text.as_bytes()))
+                talus::files::atomic_write(&path, |w| w.write_all(text.as_bytes()))
                     .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
             }
             Ok(())

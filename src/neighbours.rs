@@ -18,7 +18,7 @@
 //! the first and last columns of cells are neighbours; `for_each_image` gives
 //! each candidate with the shift of its nearest image.
 
-use crate::space::{Real, Vector};
+use crate::space::{Real, Vector, indices};
 
 /// Cells per search radius: the block searched reaches this many cells to
 /// each side.
@@ -172,8 +172,7 @@ impl<const D: usize> CellList<D> {
                 *k = rest % extent;
                 rest /= extent;
             }
-            let mut offset = [0usize; D];
-            loop {
+            for offset in indices([0; D], [2 * REACH + 1; D]) {
                 let mut idx = 0;
                 let mut inside = true;
                 for a in (0..D).rev() {
@@ -190,21 +189,6 @@ impl<const D: usize> CellList<D> {
                 }
                 if inside {
                     self.reach[idx / 64] |= 1 << (idx % 64);
-                }
-                let mut a = 0;
-                loop {
-                    if a == D {
-                        break;
-                    }
-                    offset[a] += 1;
-                    if offset[a] <= 2 * REACH {
-                        break;
-                    }
-                    offset[a] = 0;
-                    a += 1;
-                }
-                if a == D {
-                    break;
                 }
             }
         }
@@ -283,9 +267,14 @@ impl<const D: usize> CellList<D> {
         } else {
             [(lo[0], hi[0], x), (1, 0, x)]
         };
-        // One call site of `f`, so that it inlines into the loop.
-        let mut k = lo;
-        loop {
+        // The block's rows along x (axes 1.. in odometer order, axis 0 put
+        // last so that its single value never wraps), each row as its runs;
+        // one call site of `f`, so that it inlines into the loop.
+        let rows_lo: [usize; D] = std::array::from_fn(|a| if a + 1 < D { lo[a + 1] } else { 0 });
+        let rows_hi: [usize; D] =
+            std::array::from_fn(|a| if a + 1 < D { hi[a + 1] + 1 } else { 1 });
+        for row in indices(rows_lo, rows_hi) {
+            let mut k: [usize; D] = std::array::from_fn(|a| if a == 0 { 0 } else { row[a - 1] });
             for &(from, to, query) in &runs {
                 if from > to {
                     continue;
@@ -299,20 +288,30 @@ impl<const D: usize> CellList<D> {
                     f(j as usize, query);
                 }
             }
-            let mut a = 1;
-            loop {
-                if a >= D {
-                    return;
-                }
-                if k[a] < hi[a] {
-                    k[a] += 1;
-                    break;
-                }
-                k[a] = lo[a];
-                a += 1;
-            }
         }
     }
+}
+
+/// Calls `f(j, x_ij, r^2)` for every particle j of `cells` with
+/// `0 < r^2 < support^2` (so never i itself). Gathering the candidates into
+/// a batch first, to take the unpredictable test out of the pair loop's
+/// branches, measured 3 % faster in 3D and 7 % slower in 2D: not done.
+#[inline(always)]
+pub fn inside<const D: usize>(
+    cells: &CellList<D>,
+    x: &Vector<D>,
+    positions: &[Vector<D>],
+    support: Real,
+    mut f: impl FnMut(usize, &Vector<D>, Real),
+) {
+    let s2 = support * support;
+    cells.for_each_image(x, |j, x| {
+        let xij = x - positions[j];
+        let r2 = xij.norm_squared();
+        if r2 < s2 && r2 > 0.0 {
+            f(j, &xij, r2);
+        }
+    });
 }
 
 #[cfg(test)]

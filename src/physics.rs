@@ -18,7 +18,8 @@ use crate::boundary::{self, Walls};
 use crate::dissipation::{Dissipation, Viscosity, riemann_pi};
 use crate::kernel::Kernel;
 use crate::material::DruckerPrager;
-use crate::neighbours::CellList;
+use crate::neighbours::{CellList, inside};
+use crate::pair::{PairSum, Side};
 use crate::particles::{Soil, State};
 use crate::space::{Matrix, Real, Sym3, Tensor3, Vector, embed, in_plane, symmetric_eigen};
 use rayon::prelude::*;
@@ -77,39 +78,10 @@ impl<const D: usize> Default for Rate<D> {
     }
 }
 
-/// One side of a pair, as the pair function sees it.
-#[derive(Clone, Copy, Debug)]
-pub struct Side<const D: usize> {
-    pub(crate) v: Vector<D>,
-    pub(crate) rho: Real,
-    /// The volume `V = m/rho` (the mass is `rho V`).
-    pub(crate) volume: Real,
-    /// The in-plane stress times the volume, `V sigma` (see `Sums`).
-    pub(crate) stress_volume: Matrix<D>,
-    /// Index into the material table (sound speed, viscosity alpha).
-    pub(crate) material: u16,
-    /// Index of the particle's artificial stress in `Scratch::arts`, or
-    /// `NO_ART` (most particles are compressed and have none).
-    pub(crate) art: u32,
-}
-
 /// `Side::art` of a particle without artificial stress.
 const NO_ART: u32 = u32::MAX;
 /// `Side::art` of a particle the cheap test could not clear (pre-pass only).
 const MAYBE_ART: u32 = u32::MAX - 1;
-
-/// What one pass over a particle's neighbours sums: `add` takes each pair
-/// inside the support, `x_ij = x_i - x_j` with `r^2 = |x_ij|^2 > 0`
-/// (inlined where `Neighbourhood::for_each` calls it, so that each pass
-/// compiles to loops without calls).
-/// `art_j` is j's artificial stress, where it has one.
-pub(crate) trait PairSum<const D: usize> {
-    fn add(&mut self, xij: &Vector<D>, r2: Real, j: &Side<D>, art_j: Option<&Matrix<D>>);
-    /// Called once before the wall neighbours.
-    fn begin_walls(&mut self) {}
-    /// Called for each friction wall neighbour, with its normal.
-    fn friction_wall(&mut self, _normal: &Vector<D>) {}
-}
 
 /// Running sums of particle i over its neighbours: density rate, velocity
 /// gradient, and the acceleration in three parts. The stress term is summed
@@ -272,28 +244,6 @@ struct Gathered<'a, const D: usize> {
     sides: &'a [Side<D>],
     arts: &'a [Matrix<D>],
     support: Real,
-}
-
-/// Calls `f(j, x_ij, r^2)` for every particle j of `cells` with
-/// `0 < r^2 < support^2` (so never i itself). Gathering the candidates into
-/// a batch first, to take the unpredictable test out of the pair loop's
-/// branches, measured 3 % faster in 3D and 7 % slower in 2D: not done.
-#[inline(always)]
-pub(crate) fn inside<const D: usize>(
-    cells: &CellList<D>,
-    x: &Vector<D>,
-    positions: &[Vector<D>],
-    support: Real,
-    mut f: impl FnMut(usize, &Vector<D>, Real),
-) {
-    let s2 = support * support;
-    cells.for_each_image(x, |j, x| {
-        let xij = x - positions[j];
-        let r2 = xij.norm_squared();
-        if r2 < s2 && r2 > 0.0 {
-            f(j, &xij, r2);
-        }
-    });
 }
 
 impl<const D: usize> Model<'_, D> {

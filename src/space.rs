@@ -152,6 +152,45 @@ pub fn symmetric_eigen<const D: usize>(a: &Matrix<D>) -> (Vector<D>, Matrix<D>) 
     (a.diagonal(), q)
 }
 
+/// The multi-indices `k` with `lo[a] <= k[a] < hi[a]` on every axis, in
+/// odometer order (axis 0 fastest); none if any range is empty. The one
+/// D-dimensional index loop of the project: lattices of particles, blocks
+/// of cells.
+pub fn indices<const N: usize>(lo: [usize; N], hi: [usize; N]) -> Indices<N> {
+    Indices {
+        lo,
+        hi,
+        next: (0..N).all(|a| lo[a] < hi[a]).then_some(lo),
+    }
+}
+
+/// The iterator of `indices`.
+pub struct Indices<const N: usize> {
+    lo: [usize; N],
+    hi: [usize; N],
+    next: Option<[usize; N]>,
+}
+
+impl<const N: usize> Iterator for Indices<N> {
+    type Item = [usize; N];
+
+    #[inline(always)]
+    fn next(&mut self) -> Option<[usize; N]> {
+        let k = self.next?;
+        let mut n = k;
+        self.next = None;
+        for a in 0..N {
+            n[a] += 1;
+            if n[a] < self.hi[a] {
+                self.next = Some(n);
+                break;
+            }
+            n[a] = self.lo[a];
+        }
+        Some(k)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -230,5 +269,15 @@ mod tests {
         let t = embed(&m);
         assert_eq!(t[(2, 2)], 0.0);
         assert_eq!(in_plane::<2>(&t), m);
+    }
+
+    #[test]
+    fn indices_visit_every_point_of_the_box_once_axis_0_fastest() {
+        let all: Vec<[usize; 3]> = indices([1, 0, 2], [3, 2, 4]).collect();
+        assert_eq!(all.len(), 2 * 2 * 2);
+        assert_eq!(&all[..3], &[[1, 0, 2], [2, 0, 2], [1, 1, 2]]);
+        assert_eq!(all.last(), Some(&[2, 1, 3]));
+        assert_eq!(indices([0, 5], [4, 5]).count(), 0);
+        assert_eq!(indices::<0>([], []).count(), 1);
     }
 }

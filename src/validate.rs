@@ -10,8 +10,8 @@
 //! paper's spacing costs eight times as much (2dx vs dx).
 
 use crate::case::Case;
+use crate::files::atomic_write;
 use crate::measure;
-use crate::output::atomic_write;
 use crate::output::plot::{profile_points, write_profiles_png};
 use crate::output::summary::{Status, Summary};
 use crate::run::{self, RunOptions};

@@ -9,8 +9,8 @@
 //! images need no wall state and no extra pass.
 
 use super::{WallCondition, Walls};
-use crate::neighbours::CellList;
-use crate::physics::{PairSum, Side, inside};
+use crate::neighbours::{CellList, inside};
+use crate::pair::{PairSum, Side};
 use crate::space::{Matrix, Real, Vector};
 
 impl<const D: usize> Side<D> {

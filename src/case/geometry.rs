@@ -6,7 +6,7 @@
 use super::{Case, InitialState};
 use crate::boundary::Walls;
 use crate::particles::Soil;
-use crate::space::{Real, Tensor3, Vector};
+use crate::space::{Real, Tensor3, Vector, indices};
 
 /// Extent of the tank interior: `[0, length] x [0, width] x [0, height]`
 /// (the y extent only in 3D). The last axis is vertical.
@@ -33,30 +33,12 @@ fn column<const D: usize>(case: &Case) -> Vector<D> {
 
 /// Calls `f` at every cell centre `(k + 1/2) dx` of the lattice over `[lo, hi)`.
 fn lattice<const D: usize>(lo: Vector<D>, hi: Vector<D>, dx: Real, mut f: impl FnMut(Vector<D>)) {
-    let mut n = [0usize; D];
-    for a in 0..D {
-        n[a] = ((hi[a] - lo[a]) / dx - 1e-9).ceil().max(0.0) as usize;
-    }
-    if n.contains(&0) {
-        return;
-    }
-    let mut k = [0usize; D];
-    loop {
+    let n: [usize; D] =
+        std::array::from_fn(|a| ((hi[a] - lo[a]) / dx - 1e-9).ceil().max(0.0) as usize);
+    for k in indices([0; D], n) {
         f(Vector::<D>::from_fn(|a, _| {
             lo[a] + (k[a] as Real + 0.5) * dx
         }));
-        let mut a = 0;
-        loop {
-            if a == D {
-                return;
-            }
-            k[a] += 1;
-            if k[a] < n[a] {
-                break;
-            }
-            k[a] = 0;
-            a += 1;
-        }
     }
 }
 

@@ -4,10 +4,10 @@
 //! the magic `TALUSCK4`, one byte for the dimension, then the state encoded
 //! by postcard (serde). Written atomically.
 
-use super::atomic_write;
 use super::csv::SeriesRow;
 use super::hazard::HazardMaps;
 use crate::case::Case;
+use crate::files::atomic_write;
 use crate::measure::Profile;
 use crate::particles::Soil;
 use crate::space::Real;

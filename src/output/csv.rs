@@ -1,7 +1,8 @@
 //! CSV outputs: particles (`final.csv`, CSV frames), `series.csv`,
 //! `profiles.csv` and the velocity fields `field_<t>.csv`.
 
-use super::{Row, atomic_write};
+use super::Row;
+use crate::files::atomic_write;
 use crate::measure::{Profile, VelocityField};
 use crate::space::Real;
 use serde::{Deserialize, Serialize};

@@ -197,7 +197,7 @@ pub fn write<const D: usize>(
 
 /// The 2D maps, one row per cell along x.
 fn write_profile_csv(path: &Path, ground: &Raster, layers: &[Vec<Real>]) -> anyhow::Result<()> {
-    super::atomic_write(path, |w| {
+    crate::files::atomic_write(path, |w| {
         let names: Vec<&str> = MAPS.iter().map(|m| m.0).collect();
         writeln!(w, "x,ground,{}", names.join(","))?;
         for col in 0..ground.ncols {
@@ -272,22 +272,6 @@ pub struct GaugeResult {
     pub max_speed_m_s: Real,
 }
 
-/// The index of the cell containing plan point (x, y) (y ignored on a
-/// one-row grid), None outside the grid.
-pub fn cell_of(grid: &Raster, x: Real, y: Real) -> Option<usize> {
-    let col = ((x - grid.x0) / grid.cell).floor();
-    let from_bottom = if grid.nrows == 1 {
-        0.0
-    } else {
-        ((y - grid.y0) / grid.cell).floor()
-    };
-    let inside = col >= 0.0
-        && from_bottom >= 0.0
-        && (col as usize) < grid.ncols
-        && (from_bottom as usize) < grid.nrows;
-    inside.then(|| (grid.nrows - 1 - from_bottom as usize) * grid.ncols + col as usize)
-}
-
 /// The horizontal distance from the top of the source to the farthest cell
 /// whose `depth` exceeds `threshold`, and that cell's centre and terrain height.
 fn farthest(map: &Map, depth: &[Real], threshold: Real) -> (Real, [Real; 3]) {
@@ -357,7 +341,9 @@ impl FieldResults {
                 .gauges
                 .iter()
                 .map(|gauge| {
-                    let k = cell_of(g, gauge.x, gauge.y).expect("gauges validated on the grid");
+                    let k = g
+                        .cell_of(gauge.x, gauge.y)
+                        .expect("gauges validated on the grid");
                     GaugeResult {
                         name: gauge.name.clone(),
                         x: gauge.x,

@@ -1,7 +1,7 @@
 //! Everything a run writes into its folder (DESIGN.md "Outputs"): frames
 //! (`frames/*.vtu` + `frames.pvd`, or CSV), `series.csv`, `final.csv`,
 //! `summary.json`, and the profile plot. Every file is written atomically:
-//! to a temporary name in the same folder, then renamed.
+//! through `files::atomic_write`.
 
 pub mod checkpoint;
 pub mod csv;
@@ -13,27 +13,6 @@ pub mod vtk;
 use crate::boundary::Walls;
 use crate::particles::Soil;
 use crate::space::{Real, Tensor3, Vector};
-use std::io::Write;
-use std::path::Path;
-
-/// Writes `path` through `fill`, then renames it into place.
-pub fn atomic_write(
-    path: &Path,
-    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-) -> std::io::Result<()> {
-    let tmp = path.with_extension(format!(
-        "{}.tmp",
-        path.extension().and_then(|e| e.to_str()).unwrap_or("")
-    ));
-    {
-        let file = std::fs::File::create(&tmp)?;
-        let mut w = std::io::BufWriter::new(file);
-        fill(&mut w)?;
-        w.flush()?;
-        w.get_ref().sync_all()?;
-    }
-    std::fs::rename(&tmp, path)
-}
 
 /// The physical (x, y, z) of a simulation vector: in 2D the plane is x-z and y = 0.
 pub fn xyz<const D: usize>(v: &Vector<D>) -> [Real; 3] {

@@ -1,8 +1,8 @@
 //! `summary.json`: what ran, how fast, how it ended, and its headline results.
 
-use super::atomic_write;
 use super::hazard::FieldResults;
 use crate::case::Case;
+use crate::files::atomic_write;
 use crate::measure::{Headline, Profile};
 use crate::space::Real;
 use serde::Serialize;

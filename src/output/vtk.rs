@@ -3,7 +3,8 @@
 //! vtkio crate's compressed output does not open in ParaView and its raw
 //! writer is ten times slower (shared/CRATES.md).
 
-use super::{Row, atomic_write};
+use super::Row;
+use crate::files::atomic_write;
 use crate::space::Real;
 use std::path::Path;
 

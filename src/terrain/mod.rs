@@ -4,7 +4,6 @@
 //! and release mass) built from its case keys.
 
 pub mod field;
-pub mod geotiff;
 pub mod particles;
 pub mod raster;
 pub mod site;

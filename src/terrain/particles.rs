@@ -12,7 +12,7 @@
 
 use super::field::{Field, normal};
 use crate::boundary::{WallCondition, Walls};
-use crate::space::{Real, Vector};
+use crate::space::{Real, Vector, indices};
 
 /// Boundary particles under the surface `z = surface(plan)` over the plan
 /// box `[lo, hi]` (axes before the last; the last components are ignored),
@@ -63,31 +63,16 @@ pub fn plan_lattice<const D: usize>(
     mut f: impl FnMut(Vector<D>),
 ) {
     let up = D - 1;
-    let counts: Vec<usize> = (0..up)
-        .map(|a| ((hi[a] - lo[a]) / dx).floor().max(0.0) as usize)
-        .collect();
-    if counts.contains(&0) {
-        return;
+    let mut n = [1usize; D];
+    for (a, n) in n.iter_mut().enumerate().take(up) {
+        *n = ((hi[a] - lo[a]) / dx).floor().max(0.0) as usize;
     }
-    let mut k = vec![0usize; up];
-    loop {
+    for k in indices([0; D], n) {
         let mut plan = Vector::<D>::zeros();
         for a in 0..up {
             plan[a] = lo[a] + (k[a] as Real + 0.5) * dx;
         }
         f(plan);
-        let mut a = 0;
-        loop {
-            if a == up {
-                return;
-            }
-            k[a] += 1;
-            if k[a] < counts[a] {
-                break;
-            }
-            k[a] = 0;
-            a += 1;
-        }
     }
 }
 

@@ -25,7 +25,6 @@ use super::raster::Raster;
 use crate::boundary::Walls;
 use crate::case::site::{Release, Terrain};
 use crate::case::{Case, InitialState};
-use crate::output::hazard::cell_of;
 use crate::particles::Soil;
 use crate::space::{Real, Tensor3, Vector};
 use std::path::Path;
@@ -344,7 +343,7 @@ pub fn build<const D: usize>(case: &Case) -> Result<Site<D>, String> {
     hi_box[up] = z_top + (z_top - z_lo) + 2.0 * case.resolution.h_over_dx * dx;
     let grid = ground_grid(&bed.ground, &bed, &lo, &hi, dx);
     for (k, g) in case.output.gauges.iter().enumerate() {
-        if cell_of(&grid, g.x, g.y).is_none() {
+        if grid.cell_of(g.x, g.y).is_none() {
             return Err(format!(
                 "key `output.gauges[{k}]` ({}) at ({}, {}): outside the terrain's grid, \
                  x from {} to {}, y from {} to {}",

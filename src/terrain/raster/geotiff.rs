@@ -6,7 +6,7 @@
 //! system) are kept as they are and written back, so that an output raster
 //! carries the DEM's georeference.
 
-use super::raster::{Raster, RasterError};
+use super::{Raster, RasterError};
 use crate::space::Real;
 use std::path::Path;
 use tiff::decoder::{Decoder, DecodingResult};
@@ -160,7 +160,7 @@ pub fn read(path: &Path) -> Result<Raster, RasterError> {
 /// (corner tiepoint; the GeoKeys it was read with, or none).
 pub fn write(raster: &Raster, path: &Path) -> std::io::Result<()> {
     let io = |e: tiff::TiffError| std::io::Error::other(e.to_string());
-    crate::output::atomic_write(path, |w| {
+    crate::files::atomic_write(path, |w| {
         let mut buffer = std::io::Cursor::new(Vec::new());
         {
             let mut tiff = TiffEncoder::new(&mut buffer).map_err(io)?;

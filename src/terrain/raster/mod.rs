@@ -1,6 +1,6 @@
 //! Rasters on a regular north-up grid (DEMs, release thickness, hazard maps),
 //! read from and written to ESRI ASCII grids (`.asc`, here) and GeoTIFF
-//! (`.tif`, `.tiff`, `super::geotiff`), chosen by the file's extension.
+//! (`.tif`, `.tiff`, `geotiff`), chosen by the file's extension.
 //!
 //! An ESRI ASCII grid is a header of `key value` lines (`ncols`, `nrows`,
 //! `xllcorner` or `xllcenter`, `yllcorner` or `yllcenter`, `cellsize`,
@@ -9,9 +9,11 @@
 //! dozen lines of parsing; no crate needed, see CRATES.md) so that every
 //! problem is reported with the file and what was expected.
 
-use super::geotiff::{self, GeoKeys};
-use crate::output::atomic_write;
+pub mod geotiff;
+
+use crate::files::atomic_write;
 use crate::space::Real;
+use geotiff::GeoKeys;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -44,6 +46,22 @@ impl Raster {
     /// The value of cell (row from the top, column from the left), NaN for no data.
     pub fn get(&self, row: usize, col: usize) -> Real {
         self.values[row * self.ncols + col]
+    }
+
+    /// The index of the cell containing plan point (x, y) (y ignored on a
+    /// one-row grid), None outside the grid.
+    pub fn cell_of(&self, x: Real, y: Real) -> Option<usize> {
+        let col = ((x - self.x0) / self.cell).floor();
+        let from_bottom = if self.nrows == 1 {
+            0.0
+        } else {
+            ((y - self.y0) / self.cell).floor()
+        };
+        let inside = col >= 0.0
+            && from_bottom >= 0.0
+            && (col as usize) < self.ncols
+            && (from_bottom as usize) < self.nrows;
+        inside.then(|| (self.nrows - 1 - from_bottom as usize) * self.ncols + col as usize)
     }
 
     /// Centre of cell (row, col) in map coordinates.

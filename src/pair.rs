@@ -1,0 +1,34 @@
+//! A pair of particles as the pair sums see it: one side of the pair (a
+//! soil particle or a wall particle's image of one, `boundary::images`), and
+//! what one pass over a particle's neighbours sums (`physics`).
+
+use crate::space::{Matrix, Real, Vector};
+
+/// One side of a pair, as the pair function sees it.
+#[derive(Clone, Copy, Debug)]
+pub struct Side<const D: usize> {
+    pub(crate) v: Vector<D>,
+    pub(crate) rho: Real,
+    /// The volume `V = m/rho` (the mass is `rho V`).
+    pub(crate) volume: Real,
+    /// The in-plane stress times the volume, `V sigma` (see `Sums`).
+    pub(crate) stress_volume: Matrix<D>,
+    /// Index into the material table (sound speed, viscosity alpha).
+    pub(crate) material: u16,
+    /// Index of the particle's artificial stress in `Scratch::arts`, or
+    /// `physics::NO_ART` (most particles are compressed and have none).
+    pub(crate) art: u32,
+}
+
+/// What one pass over a particle's neighbours sums: `add` takes each pair
+/// inside the support, `x_ij = x_i - x_j` with `r^2 = |x_ij|^2 > 0`
+/// (inlined where `Neighbourhood::for_each` calls it, so that each pass
+/// compiles to loops without calls).
+/// `art_j` is j's artificial stress, where it has one.
+pub(crate) trait PairSum<const D: usize> {
+    fn add(&mut self, xij: &Vector<D>, r2: Real, j: &Side<D>, art_j: Option<&Matrix<D>>);
+    /// Called once before the wall neighbours.
+    fn begin_walls(&mut self) {}
+    /// Called for each friction wall neighbour, with its normal.
+    fn friction_wall(&mut self, _normal: &Vector<D>) {}
+}
