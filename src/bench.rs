@@ -13,10 +13,15 @@
 //! reaches. The `shuffled` cases also store the particles in random order
 //! (a flow that has mixed), with and without the reordering by cell.
 
-use crate::case::Case;
+use crate::case::{Case, Setup};
+use crate::files::atomic_write;
+use crate::integrator::Integrator;
+use crate::scene::Scene;
 use crate::simulation::Simulation;
-use crate::space::Real;
+use crate::space::{InDimension, Real, dispatch};
+use anyhow::Context;
 use serde::{Deserialize, Serialize};
+use std::io::IsTerminal;
 use std::path::Path;
 use std::time::Instant;
 
@@ -70,7 +75,7 @@ impl Job {
 /// A 3D block of `n` moving particles (about twice as long as wide and high)
 /// collapsing in a tank, at the model's defaults.
 pub fn block3d(n: usize) -> Case {
-    block(n, 0.002, LABORATORY)
+    block(n, 0.002, LABORATORY, &[])
 }
 
 /// Sand-like laboratory material (Bui et al. 2008 scale).
@@ -91,7 +96,7 @@ cohesion = 38100.0
 viscosity_alpha = 0.1";
 
 /// A block of `n` particles at spacing `dx`, twice as long as wide and high.
-fn block(n: usize, dx: Real, material: &str) -> Case {
+fn block(n: usize, dx: Real, material: &str, overrides: &[String]) -> Case {
     let side = ((n as Real) / 2.0).cbrt();
     let (w, h) = (side * dx, side * dx);
     let l = 2.0 * side * dx;
@@ -113,7 +118,7 @@ length = {d}
 "#,
         d = 2.0 * l
     );
-    Case::parse(&text, "block3d", Path::new("."), &[]).expect("valid bench case")
+    Case::parse(&text, "block3d", Path::new("."), overrides).expect("valid bench case")
 }
 
 /// The paper's Yigong size: about 70,000 moving particles at dx 16 m (a
@@ -121,18 +126,22 @@ length = {d}
 /// and wide as makes about `boundary` boundary particles in all: what the pair
 /// loops see of a DEM terrain (its far parts are never visited).
 pub fn yigong_size(boundary: usize) -> Case {
-    let mut case = block(70_000, 16.0, YIGONG);
+    let case = block(70_000, 16.0, YIGONG, &[]);
     let dx = case.resolution.dx;
     let layers = case.boundary.layers.expect("resolved") as Real;
-    let walls = case.column().height / dx;
+    let Setup::Tank { column, .. } = case.setup() else {
+        unreachable!("a block in a tank")
+    };
+    let walls = column.height / dx;
     // Floor `layers (m + 2 layers)(m/2 + 2 layers)` plus the walls around it,
     // `2 layers walls (1.5 m)`, for a floor m by m/2 spacings.
     let (a, b) = (layers / 2.0, layers * (3.0 * walls + 3.0 * layers));
     let m = (-b + (b * b + 4.0 * a * boundary as Real).sqrt()) / (2.0 * a);
-    let domain = case.domain.as_mut().expect("a tank case");
-    domain.length = m * dx;
-    domain.width = Some(0.5 * m * dx);
-    case
+    let tank = [
+        format!("domain.length={}", m * dx),
+        format!("domain.width={}", 0.5 * m * dx),
+    ];
+    block(70_000, 16.0, YIGONG, &tank)
 }
 
 /// The shipped Bui et al. 2008 case at spacing `dx`.
@@ -189,31 +198,109 @@ pub fn jobs(quick: bool, threads: &[usize]) -> Vec<Job> {
     out
 }
 
+/// `talus bench`: runs every job of the set, each in a process of its own
+/// (`--job`, so that its peak memory is its own), prints the table and,
+/// with `json`, writes the rows.
+pub fn drive(quick: bool, threads: &[usize], json: Option<&Path>) -> anyhow::Result<()> {
+    let threads = thread_counts(threads)?;
+    let jobs = jobs(quick, &threads);
+    let list = threads.iter().map(|t| t.to_string()).collect::<Vec<_>>();
+    let mut rows: Vec<Row> = Vec::new();
+    for (k, job) in jobs.iter().enumerate() {
+        if std::io::stderr().is_terminal() {
+            eprintln!(
+                "[{}/{}] {} on {} threads",
+                k + 1,
+                jobs.len(),
+                job.label,
+                job.threads
+            );
+        }
+        let mut child = std::process::Command::new(std::env::current_exe()?);
+        child.args([
+            "bench",
+            "--threads",
+            &list.join(","),
+            "--job",
+            &k.to_string(),
+        ]);
+        if quick {
+            child.arg("--quick");
+        }
+        let out = child.output().context("starting a benchmark process")?;
+        anyhow::ensure!(
+            out.status.success(),
+            "benchmark {} on {} threads failed: {}",
+            job.label,
+            job.threads,
+            String::from_utf8_lossy(&out.stderr)
+        );
+        rows.push(serde_json::from_slice(&out.stdout)?);
+    }
+    print!("{}", format_table(&rows));
+    if let Some(path) = json {
+        let text = serde_json::to_string_pretty(&rows)?;
+        atomic_write(path, |w| w.write_all(text.as_bytes()))
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// `talus bench --job K`: runs job K of the set and prints its row as JSON.
+pub fn run_job(quick: bool, threads: &[usize], k: usize) -> anyhow::Result<()> {
+    let jobs = jobs(quick, &thread_counts(threads)?);
+    let job = jobs.get(k).context("--job: no such job")?;
+    println!("{}", serde_json::to_string(&run(job))?);
+    Ok(())
+}
+
+/// The thread counts asked for: 1 and all cores by default.
+fn thread_counts(threads: &[usize]) -> anyhow::Result<Vec<usize>> {
+    let all = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut threads = if threads.is_empty() {
+        vec![1, all]
+    } else {
+        threads.to_vec()
+    };
+    threads.dedup();
+    anyhow::ensure!(
+        threads.iter().all(|&t| t > 0),
+        "--threads: expected numbers >= 1"
+    );
+    Ok(threads)
+}
+
 /// Runs one job in its own thread pool.
 pub fn run(job: &Job) -> Row {
+    struct Measure<'a>(&'a Job);
+    impl InDimension for Measure<'_> {
+        type Output = Row;
+        fn call<const D: usize>(self) -> Row {
+            measure::<D>(self.0)
+        }
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(job.threads)
         .build()
         .expect("thread pool");
     reset_peak_rss();
-    pool.install(|| match job.case.dimension {
-        2 => measure::<2>(job),
-        _ => measure::<3>(job),
-    })
+    pool.install(|| dispatch(job.case.dimension, Measure(job)))
 }
 
 fn measure<const D: usize>(job: &Job) -> Row {
-    let mut sim = Simulation::<D>::new(job.case.clone()).expect("the bench's cases build");
+    let scene = Scene::build(&job.case).expect("the bench's cases build");
+    let mut sim = Simulation::<D>::new(job.case.clone(), scene);
     disorder(&mut sim, job.shuffle);
+    let mut integrator = Integrator::new(&sim);
     if !job.reorder {
-        sim.reorder_interval = None;
+        integrator.reorder_interval = None;
     }
-    let neighbours = sim.mean_neighbours();
-    sim.step().expect("bench case runs"); // warm-up: allocations, thread start
+    let neighbours = integrator.mean_neighbours(&sim);
+    integrator.step(&mut sim).expect("bench case runs"); // warm-up: allocations, thread start
     let start_time = sim.time;
     let start = Instant::now();
     for _ in 0..job.steps {
-        sim.step().expect("bench case runs");
+        integrator.step(&mut sim).expect("bench case runs");
     }
     let wall = start.elapsed().as_secs_f64();
     let simulated = sim.time - start_time;
@@ -247,7 +334,7 @@ fn disorder<const D: usize>(sim: &mut Simulation<D>, shuffle: bool) {
             .wrapping_add(1442695040888963407);
         (seed >> 11) as Real / (1u64 << 53) as Real
     };
-    let dx = sim.case.resolution.dx;
+    let dx = sim.case().resolution.dx;
     for x in &mut sim.soil.x {
         for c in x.iter_mut() {
             *c += (uniform() - 0.5) * 0.1 * dx;

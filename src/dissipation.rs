@@ -1,4 +1,4 @@
-//! Dissipation in the pair sums: the liquid-regime viscosity (PHYSICS.md
+//! Dissipation in the pair sums: the liquid-regime viscosity (docs/PHYSICS.md
 //! section 4, paper Eq. 17) in two forms, and the dissipative pressure jump
 //! of an acoustic Riemann solver. Each is a term of the momentum equation,
 //! `dv_i/dt -= sum_j m_j Pi_ij grad_i W_ij`, with a pair-symmetric `Pi_ij`

@@ -1,4 +1,4 @@
-//! Time stepping: explicit, second order (PHYSICS.md section 8).
+//! Time stepping: explicit, second order (docs/PHYSICS.md section 8).
 //!
 //! A symplectic midpoint scheme (the "symplectic" integrator of DualSPHysics,
 //! Monaghan 2005) advancing velocity, position, density and stress together:
@@ -15,9 +15,12 @@
 //! viscous limit of mu(I)), from the rates at the start of the step, and
 //! never steps past a stage time or an output time.
 
-use crate::boundary::{FrictionLaw, contact};
+use crate::boundary::{FrictionLaw, WallCondition, contact};
+use crate::case::Case;
+use crate::dissipation::{Dissipation, Viscosity};
+use crate::neighbours::CellList;
 use crate::particles::{Soil, State};
-use crate::physics::{Neighbourhood, Rate};
+use crate::physics::{ArtificialStress, Model, Neighbourhood, Rate, Scratch};
 use crate::simulation::Simulation;
 use crate::space::{Real, Sym3, Vector};
 use rayon::prelude::*;
@@ -27,62 +30,162 @@ use rayon::prelude::*;
 #[error("{0}")]
 pub struct Diverged(pub String);
 
-impl<const D: usize> Simulation<D> {
-    /// Fills `self.rates` for the current state or, with `scratch`, the scratch state.
-    fn evaluate(&mut self, scratch: bool) {
+/// The numerics of a step, gathered once from the case (the way rapier's
+/// `IntegrationParameters` gathers its solver's).
+#[derive(Clone, Debug)]
+pub struct Parameters<const D: usize> {
+    /// The end time the run never steps past, s.
+    pub end: Real,
+    /// Courant number C of `dt <= C h/(c_s + |v|)`.
+    pub cfl: Real,
+    /// Factor C_f of `dt <= C_f sqrt(h/|a|)`.
+    pub force_factor: Real,
+    /// Gravity in the case's frame (`Case::gravity`).
+    pub gravity: Vector<D>,
+    pub artificial_stress: ArtificialStress,
+    pub dissipation: Dissipation,
+    /// The density floor, a fraction of the bulk density.
+    pub min_density_ratio: Real,
+    /// The period along a periodic x.
+    pub period: Option<Real>,
+    /// The particle spacing, m.
+    pub dx: Real,
+    /// The friction law of friction walls and of the terrain contact.
+    pub friction: Option<FrictionLaw>,
+}
+
+impl<const D: usize> Parameters<D> {
+    pub fn of(case: &Case) -> Self {
+        Self {
+            end: case.time.end,
+            cfl: case.time.cfl,
+            force_factor: case.time.force_factor,
+            gravity: case.gravity::<D>(),
+            artificial_stress: case.numerics.artificial_stress,
+            dissipation: case.dissipation,
+            min_density_ratio: case.numerics.min_density_ratio,
+            period: case.period(),
+            dx: case.resolution.dx,
+            friction: case.boundary.friction,
+        }
+    }
+}
+
+/// Steps between reorderings of the soil by cell: often enough that
+/// neighbours stay close in memory as the flow mixes, rarely enough that the
+/// copy costs nothing measurable (`talus bench`).
+const REORDER_INTERVAL: u64 = 10;
+
+/// The owner of the step: the parameters, the neighbour lists and every
+/// buffer a step writes, so that stepping allocates nothing.
+pub struct Integrator<const D: usize> {
+    params: Parameters<D>,
+    soil_cells: CellList<D>,
+    wall_cells: CellList<D>,
+    /// The state being computed (the half step, then the next step).
+    scratch: State<D>,
+    /// Scratch space of the reordering.
+    seen: Vec<bool>,
+    rates: Vec<Rate<D>>,
+    /// The friction walls' push on each soil particle (`boundary`); empty
+    /// when no wall has the friction condition.
+    pushes: Vec<Vector<D>>,
+    /// Scratch space of the pair sums.
+    sums: Scratch<D>,
+    /// Steps between reorderings of the soil by cell (None: never; for the
+    /// benchmark that measures what reordering buys).
+    pub reorder_interval: Option<u64>,
+}
+
+impl<const D: usize> Integrator<D> {
+    /// The integrator of `sim` (its boundary's cell list built once).
+    pub fn new(sim: &Simulation<D>) -> Self {
+        let mut wall_cells = sim.cell_list();
+        wall_cells.build(&sim.walls.x);
+        wall_cells.mark_reach();
+        let n = sim.soil.len();
+        let friction = sim.walls.condition.contains(&WallCondition::Friction);
+        Self {
+            params: Parameters::of(sim.case()),
+            soil_cells: sim.cell_list(),
+            wall_cells,
+            scratch: sim.soil.state.clone(),
+            seen: Vec::new(),
+            rates: vec![Rate::default(); n],
+            pushes: vec![Vector::<D>::zeros(); if friction { n } else { 0 }],
+            sums: Scratch::default(),
+            reorder_interval: Some(REORDER_INTERVAL),
+        }
+    }
+
+    /// The physics of the simulation's current materials (an associated
+    /// function, so that it borrows only the parameters of the integrator).
+    fn model<'a>(p: &Parameters<D>, sim: &'a Simulation<D>) -> Model<'a, D> {
+        Model {
+            kernel: sim.kernel,
+            materials: &sim.materials,
+            gravity: p.gravity,
+            artificial_stress: p.artificial_stress,
+            inv_w_dx: 1.0 / sim.kernel.w(p.dx),
+            viscosity: Viscosity::of(&sim.materials),
+            dissipation: p.dissipation,
+        }
+    }
+
+    /// Fills `self.rates` for the simulation's state or, with `scratch`, the scratch state.
+    fn evaluate(&mut self, sim: &Simulation<D>, scratch: bool) {
         let state = if scratch {
             &self.scratch
         } else {
-            &self.soil.state
+            &sim.soil.state
         };
         self.soil_cells.build(&state.x);
         let around = Neighbourhood {
-            soil: &self.soil,
+            soil: &sim.soil,
             state,
-            walls: &self.walls,
+            walls: &sim.walls,
             soil_cells: &self.soil_cells,
             wall_cells: &self.wall_cells,
         };
-        Self::model(&self.case, self.kernel, &self.materials).rates(
+        Self::model(&self.params, sim).rates(
             &around,
-            &mut self.scratch_space,
+            &mut self.sums,
             &mut self.rates,
             &mut self.pushes,
         );
     }
 
-    /// Writes the sub-step from the current state into the scratch state.
-    fn advance(&mut self, dt: Real, substep: Substep) {
+    /// Writes the sub-step from the simulation's state into the scratch state.
+    fn advance(&mut self, sim: &Simulation<D>, dt: Real, substep: Substep) {
         advance(
-            &self.soil,
+            &sim.soil,
             &mut self.scratch,
             Rates {
                 rates: &self.rates,
                 pushes: &self.pushes,
-                friction: self.case.boundary.friction,
+                friction: self.params.friction,
             },
-            &self.materials,
+            &sim.materials,
             dt,
             substep,
             Limits {
-                period: self.case.period(),
-                min_density_ratio: self.case.numerics.min_density_ratio,
+                period: self.params.period,
+                min_density_ratio: self.params.min_density_ratio,
             },
         );
     }
 
-    /// The stable time step for the current rates (PHYSICS.md section 8),
+    /// The stable time step for the current rates (docs/PHYSICS.md section 8),
     /// with a constant viscosity or mu(I) also the viscous limit
     /// `dt <= 0.125 h^2 / nu_max` (Morris, Fox & Zhu 1997).
-    pub fn stable_dt(&self) -> Real {
-        let h = self.kernel.h();
-        let cfl = self.case.time.cfl;
-        let cf = self.case.time.force_factor;
-        let soil = &self.soil;
+    pub fn stable_dt(&self, sim: &Simulation<D>) -> Real {
+        let h = sim.kernel.h();
+        let (cfl, cf) = (self.params.cfl, self.params.force_factor);
+        let soil = &sim.soil;
         (0..soil.len())
             .into_par_iter()
             .map(|i| {
-                let c = self.materials[soil.material[i] as usize].sound_speed;
+                let c = sim.materials[soil.material[i] as usize].sound_speed;
                 let by_speed = cfl * h / (c + soil.v[i].norm());
                 let a = self.rates[i].acc.norm();
                 let by_force = if a > 0.0 {
@@ -93,68 +196,82 @@ impl<const D: usize> Simulation<D> {
                 by_speed.min(by_force)
             })
             .reduce(|| Real::INFINITY, Real::min)
-            .min(0.125 * h * h / self.max_kinematic_viscosity())
+            .min(0.125 * h * h / self.max_kinematic_viscosity(sim))
     }
 
     /// The largest kinematic viscosity of the last evaluation: the
     /// materials' constant one plus mu(I)'s, m^2/s.
-    fn max_kinematic_viscosity(&self) -> Real {
-        let constant = self.materials.iter().map(|m| m.kinematic_viscosity);
-        self.scratch_space.max_kinematic_viscosity + constant.fold(0.0, Real::max)
+    fn max_kinematic_viscosity(&self, sim: &Simulation<D>) -> Real {
+        let constant = sim.materials.iter().map(|m| m.kinematic_viscosity);
+        self.sums.max_kinematic_viscosity + constant.fold(0.0, Real::max)
     }
 
     /// Advances one time step. On divergence the state is left at the last
     /// good step and the reason is returned.
-    pub fn step(&mut self) -> Result<(), Diverged> {
-        self.step_until(self.case.time.end)
+    pub fn step(&mut self, sim: &mut Simulation<D>) -> Result<(), Diverged> {
+        self.step_until(sim, self.params.end)
     }
 
     /// Advances one time step that ends at `limit` or before (and never past
-    /// a stage time or the end time).
-    pub fn step_until(&mut self, limit: Real) -> Result<(), Diverged> {
-        self.apply_stages();
-        self.reorder_when_due();
-        self.evaluate(false);
-        let mut dt = self.stable_dt();
+    /// a stage time).
+    pub fn step_until(&mut self, sim: &mut Simulation<D>, limit: Real) -> Result<(), Diverged> {
+        sim.apply_stages();
+        self.reorder_when_due(sim);
+        self.evaluate(sim, false);
+        let mut dt = self.stable_dt(sim);
         // The clock lands exactly on the first of these times the step reaches.
         let mut lands_on = None;
-        let limit = limit.min(self.case.time.end);
-        for t in self.next_stage_time().into_iter().chain([limit]) {
-            if t > self.time && t - self.time <= dt {
-                dt = t - self.time;
+        for t in sim.stages.next_time().into_iter().chain([limit]) {
+            if t > sim.time && t - sim.time <= dt {
+                dt = t - sim.time;
                 lands_on = Some(t);
             }
         }
         dt = dt.max(Real::MIN_POSITIVE);
         if !dt.is_finite() {
-            return Err(Diverged(format!("time step is {dt} at t = {}", self.time)));
+            return Err(Diverged(format!("time step is {dt} at t = {}", sim.time)));
         }
-        self.advance(dt, Substep::Half);
-        self.evaluate(true);
-        self.advance(dt, Substep::Full);
-        if let Some(bed) = &self.bed {
+        self.advance(sim, dt, Substep::Half);
+        self.evaluate(sim, true);
+        self.advance(sim, dt, Substep::Full);
+        if let Some(site) = &sim.site {
             contact::terrain(
                 &mut self.scratch,
-                bed,
-                self.case.resolution.dx,
-                self.case.boundary.friction.as_ref(),
+                &site.bed,
+                self.params.dx,
+                self.params.friction.as_ref(),
             );
-            self.drop_off_terrain();
+            self.drop_off_terrain(sim);
         }
-        self.check(&self.scratch)?;
-        std::mem::swap(&mut self.soil.state, &mut self.scratch);
-        self.time = lands_on.unwrap_or(self.time + dt);
-        self.steps += 1;
-        self.dt = dt;
+        self.check(sim)?;
+        std::mem::swap(&mut sim.soil.state, &mut self.scratch);
+        sim.time = lands_on.unwrap_or(sim.time + dt);
+        sim.steps += 1;
+        sim.dt = dt;
         Ok(())
+    }
+
+    /// Stores the soil in cell order when the step count is due: the pair
+    /// loops then read neighbours from nearby memory however far the flow has
+    /// mixed (`talus bench` measures a shuffled block 2.6x slower without it).
+    fn reorder_when_due(&mut self, sim: &mut Simulation<D>) {
+        if self
+            .reorder_interval
+            .is_none_or(|k| !sim.steps.is_multiple_of(k))
+        {
+            return;
+        }
+        self.soil_cells.build(&sim.soil.x);
+        // The scratch state is rewritten from the soil before it is read.
+        sim.soil.permute(self.soil_cells.order(), &mut self.seen);
     }
 
     /// Field cases: removes the soil particles that have left the terrain
     /// (off the edge of the DEM or profile, or below the box: fallen past an
     /// edge of no data), adding their volume to `lost_volume`.
-    fn drop_off_terrain(&mut self) {
+    fn drop_off_terrain(&mut self, sim: &mut Simulation<D>) {
         let up = D - 1;
-        let (lo, hi) = (self.lo, self.hi);
+        let (lo, hi) = (sim.lo, sim.hi);
         let on = |x: &Vector<D>| {
             (0..up).all(|a| x[a] >= lo[a] && x[a] <= hi[a]) && (x[up] >= lo[up] || x[up].is_nan())
         };
@@ -162,63 +279,78 @@ impl<const D: usize> Simulation<D> {
             return;
         }
         let keep: Vec<bool> = self.scratch.x.iter().map(on).collect();
-        let densities = self.densities();
-        self.lost_volume += (0..keep.len())
+        let densities = sim.densities();
+        sim.lost_volume += (0..keep.len())
             .filter(|&i| !keep[i])
-            .map(|i| self.soil.mass[i] / densities[self.soil.material[i] as usize])
+            .map(|i| sim.soil.mass[i] / densities[sim.soil.material[i] as usize])
             .sum::<Real>();
         self.scratch.retain(&keep);
-        self.soil.retain(&keep);
-        let n = self.soil.len();
+        sim.soil.retain(&keep);
+        let n = sim.soil.len();
         self.rates.truncate(n);
         if !self.pushes.is_empty() {
             self.pushes.truncate(n);
         }
     }
 
-    /// Every soil particle finite and inside the domain box.
-    fn check(&self, s: &State<D>) -> Result<(), Diverged> {
+    /// Every soil particle of the scratch state finite and inside the box.
+    fn check(&self, sim: &Simulation<D>) -> Result<(), Diverged> {
+        let s = &self.scratch;
         let bad = (0..s.len()).into_par_iter().find_first(|&i| {
             let finite = s.x[i].iter().chain(s.v[i].iter()).all(|c| c.is_finite())
                 && s.rho[i].is_finite()
                 && s.sigma[i].iter().all(|c| c.is_finite());
-            let inside = (0..D).all(|a| s.x[i][a] >= self.lo[a] && s.x[i][a] <= self.hi[a]);
+            let inside = (0..D).all(|a| s.x[i][a] >= sim.lo[a] && s.x[i][a] <= sim.hi[a]);
             !(finite && inside) || s.rho[i] <= 0.0
         });
-        match bad {
-            None => Ok(()),
-            Some(i) => {
-                let left = s.x[i].iter().all(|c| c.is_finite()) && s.rho[i] > 0.0;
-                let (what, advice) = if left && self.map.is_some() {
-                    (
-                        "left the terrain's box",
-                        "it went off the edge of the terrain (give a larger DEM or profile) or \
-                         through it (more boundary.layers, a finer resolution.dx, or a lower time.cfl)",
-                    )
-                } else if left {
-                    (
-                        "left the domain",
-                        "it went through or over a wall: check domain.length, domain.height \
-                         and material.youngs_modulus, or lower time.cfl",
-                    )
-                } else {
-                    (
-                        "has a non-finite or non-positive state",
-                        "lower time.cfl or raise numerics.artificial_stress.epsilon",
-                    )
-                };
-                Err(Diverged(format!(
-                    "soil particle {id} {what} during step {} at t = {:.6} s \
-                     (x = {:?}, v = {:?}, rho = {}); {advice}",
-                    self.steps + 1,
-                    self.time,
-                    s.x[i].as_slice(),
-                    s.v[i].as_slice(),
-                    s.rho[i],
-                    id = self.soil.id[i]
-                )))
-            }
+        let Some(i) = bad else { return Ok(()) };
+        let left = s.x[i].iter().all(|c| c.is_finite()) && s.rho[i] > 0.0;
+        let (what, advice) = if left && sim.site.is_some() {
+            (
+                "left the terrain's box",
+                "it went off the edge of the terrain (give a larger DEM or profile) or \
+                 through it (more boundary.layers, a finer resolution.dx, or a lower time.cfl)",
+            )
+        } else if left {
+            (
+                "left the domain",
+                "it went through or over a wall: check domain.length, domain.height \
+                 and material.youngs_modulus, or lower time.cfl",
+            )
+        } else {
+            (
+                "has a non-finite or non-positive state",
+                "lower time.cfl or raise numerics.artificial_stress.epsilon",
+            )
+        };
+        Err(Diverged(format!(
+            "soil particle {id} {what} during step {} at t = {:.6} s \
+             (x = {:?}, v = {:?}, rho = {}); {advice}",
+            sim.steps + 1,
+            sim.time,
+            s.x[i].as_slice(),
+            s.v[i].as_slice(),
+            s.rho[i],
+            id = sim.soil.id[i]
+        )))
+    }
+
+    /// Mean number of neighbours (soil and boundary) within the kernel
+    /// support of a soil particle of `sim`.
+    pub fn mean_neighbours(&mut self, sim: &Simulation<D>) -> Real {
+        self.soil_cells.build(&sim.soil.x);
+        let r2 = sim.kernel.support().powi(2);
+        let mut count = 0usize;
+        for xi in &sim.soil.x {
+            self.soil_cells.for_each_image(xi, |j, xi| {
+                let d = (xi - sim.soil.x[j]).norm_squared();
+                count += (d < r2 && d > 0.0) as usize;
+            });
+            self.wall_cells.for_each_image(xi, |j, xi| {
+                count += ((xi - sim.walls.x[j]).norm_squared() < r2) as usize;
+            });
         }
+        count as Real / sim.soil.len().max(1) as Real
     }
 }
 

@@ -1,6 +1,6 @@
 //! Smoothing kernels W(r, h) and their radial derivatives, all with support 2h.
 //!
-//! - Yang & Liu (2012), the model's kernel (PHYSICS.md section 2, paper Eq. 16):
+//! - Yang & Liu (2012), the model's kernel (docs/PHYSICS.md section 2, paper Eq. 16):
 //!   `W = a_D {q^3 - 6q + 6 (q<1); (2-q)^3 (1<=q<2)}`, `a_D = 1/(3 pi h^2)` (2D),
 //!   `15/(62 pi h^3)` (3D). Its second derivative is non-negative.
 //! - Wendland C2 (Wendland 1995): `W = a_D (1 - q/2)^4 (2q + 1)`,

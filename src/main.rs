@@ -2,12 +2,12 @@
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::Ordering;
 use talus::case::Case;
-use talus::output::summary::{Status, Summary};
+use talus::plan::Plan;
+use talus::run::summary::{Status, Summary};
 use talus::run::{self, RunOptions};
 
 #[derive(Parser)]
@@ -169,65 +169,10 @@ fn execute(command: Command) -> anyhow::Result<()> {
             json,
             threads,
             job,
-        } => {
-            let all = std::thread::available_parallelism().map_or(1, |n| n.get());
-            let mut threads = if threads.is_empty() {
-                vec![1, all]
-            } else {
-                threads
-            };
-            threads.dedup();
-            anyhow::ensure!(
-                threads.iter().all(|&t| t > 0),
-                "--threads: expected numbers >= 1"
-            );
-            let jobs = talus::bench::jobs(quick, &threads);
-            if let Some(k) = job {
-                let job = jobs.get(k).context("--job: no such job")?;
-                println!("{}", serde_json::to_string(&talus::bench::run(job))?);
-                return Ok(());
-            }
-            let list = threads.iter().map(|t| t.to_string()).collect::<Vec<_>>();
-            let mut rows: Vec<talus::bench::Row> = Vec::new();
-            for (k, job) in jobs.iter().enumerate() {
-                if std::io::stderr().is_terminal() {
-                    eprintln!(
-                        "[{}/{}] {} on {} threads",
-                        k + 1,
-                        jobs.len(),
-                        job.label,
-                        job.threads
-                    );
-                }
-                let mut child = std::process::Command::new(std::env::current_exe()?);
-                child.args([
-                    "bench",
-                    "--threads",
-                    &list.join(","),
-                    "--job",
-                    &k.to_string(),
-                ]);
-                if quick {
-                    child.arg("--quick");
-                }
-                let out = child.output().context("starting a benchmark process")?;
-                anyhow::ensure!(
-                    out.status.success(),
-                    "benchmark {} on {} threads failed: {}",
-                    job.label,
-                    job.threads,
-                    String::from_utf8_lossy(&out.stderr)
-                );
-                rows.push(serde_json::from_slice(&out.stdout)?);
-            }
-            print!("{}", talus::bench::format_table(&rows));
-            if let Some(path) = json {
-                let text = serde_json::to_string_pretty(&rows)?;
-                talus::files::atomic_write(&path, |w| w.write_all(text.as_bytes()))
-                    .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-            }
-            Ok(())
-        }
+        } => match job {
+            Some(k) => talus::bench::run_job(quick, &threads, k),
+            None => talus::bench::drive(quick, &threads, json.as_deref()),
+        },
         Command::Validate {
             full,
             quick,
@@ -268,37 +213,9 @@ fn execute(command: Command) -> anyhow::Result<()> {
             threads(n)?;
             let path = case.display().to_string();
             let case = Case::load(&case, &set)?;
-            let p = run::plan(&case).map_err(|e| anyhow::anyhow!("{path}: {e}"))?;
+            let plan = Plan::of(&case).map_err(|e| anyhow::anyhow!("{path}: {e}"))?;
             println!("{path}: ok");
-            println!(
-                "  case {} ({}D), kernel {:?}, h = {:.4e} m (h/dx = {}), Drucker-Prager fit {:?}",
-                case.name,
-                case.dimension,
-                case.numerics.kernel,
-                p.h,
-                case.resolution.h_over_dx,
-                case.numerics.dp_fit.expect("resolved")
-            );
-            println!(
-                "  particles: {} soil, {} boundary; {:.1} neighbours per soil particle",
-                p.soil, p.boundary, p.mean_neighbours
-            );
-            if let Some((sampled, particles)) = p.release_volume {
-                println!(
-                    "  release: {particles:.4e} m^{d} in particles, {sampled:.4e} m^{d} by the release's thickness on the lattice",
-                    d = case.dimension
-                );
-            }
-            println!(
-                "  time step {:.3e} s at rest -> about {} steps to t = {} s",
-                p.dt, p.steps, case.time.end
-            );
-            println!(
-                "  estimated wall time {:.0} s on {} threads (from three timed steps), memory about {:.1} MiB",
-                p.estimated_wall_s,
-                rayon::current_num_threads(),
-                p.estimated_memory_bytes as f64 / 1048576.0
-            );
+            println!("{plan}");
             Ok(())
         }
     }

@@ -267,14 +267,14 @@ impl<const D: usize> CellList<D> {
         } else {
             [(lo[0], hi[0], x), (1, 0, x)]
         };
-        // The block's rows along x (axes 1.. in odometer order, axis 0 put
-        // last so that its single value never wraps), each row as its runs;
-        // one call site of `f`, so that it inlines into the loop.
-        let rows_lo: [usize; D] = std::array::from_fn(|a| if a + 1 < D { lo[a + 1] } else { 0 });
-        let rows_hi: [usize; D] =
-            std::array::from_fn(|a| if a + 1 < D { hi[a + 1] + 1 } else { 1 });
-        for row in indices(rows_lo, rows_hi) {
-            let mut k: [usize; D] = std::array::from_fn(|a| if a == 0 { 0 } else { row[a - 1] });
+        // The block's rows along x (axes 1.. in odometer order), each row as
+        // its runs; one call site of `f`, so that it inlines into the loop.
+        // The odometer is written out here rather than taken from
+        // `space::indices`: this is the pair loop's innermost block, and the
+        // iterator measured 4 % more instructions in `Model::rates`
+        // (callgrind, the Bui case at 5 mm on one thread).
+        let mut k = lo;
+        loop {
             for &(from, to, query) in &runs {
                 if from > to {
                     continue;
@@ -287,6 +287,18 @@ impl<const D: usize> CellList<D> {
                 for &j in &self.sorted[start..end] {
                     f(j as usize, query);
                 }
+            }
+            let mut a = 1;
+            loop {
+                if a >= D {
+                    return;
+                }
+                if k[a] < hi[a] {
+                    k[a] += 1;
+                    break;
+                }
+                k[a] = lo[a];
+                a += 1;
             }
         }
     }

@@ -1,4 +1,4 @@
-//! The SPH pair sums (PHYSICS.md sections 1, 4, 5, 7; paper Eq. 12-18), in one
+//! The SPH pair sums (docs/PHYSICS.md sections 1, 4, 5, 7; paper Eq. 12-18), in one
 //! pass over each soil particle's neighbours, two with mu(I) (gather: each
 //! particle writes only its own rates, so results do not depend on the
 //! thread count).
@@ -307,7 +307,7 @@ impl<const D: usize> Model<'_, D> {
         }
     }
 
-    /// Adds the mu(I) viscous stress (PHYSICS.md section 7) to the stress the
+    /// Adds the mu(I) viscous stress (docs/PHYSICS.md section 7) to the stress the
     /// neighbours see, from the velocity gradient at the same state (one more
     /// pass over the neighbours, taken only when a material uses mu(I)).
     /// Returns the largest kinematic viscosity.

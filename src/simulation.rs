@@ -1,142 +1,88 @@
-//! A simulation: the particles of a case, its materials and numerics, and the
-//! clock. Built from a `Case`, advanced by the integrator.
+//! A simulation: the particles of a case (its scene), the materials its
+//! stages have made current, and the clock. The case is read, never
+//! changed; the `integrator` advances the simulation.
 
-use crate::boundary::{WallCondition, Walls};
-use crate::case::{Case, geometry};
-use crate::dissipation::Viscosity;
+use crate::boundary::Walls;
+use crate::case::Case;
 use crate::kernel::Kernel;
 use crate::material::DruckerPrager;
 use crate::neighbours::CellList;
-use crate::particles::{Soil, State};
-use crate::physics::{Model, Rate, Scratch};
+use crate::particles::Soil;
+use crate::scene::{Scene, Site};
 use crate::space::{Real, Vector};
-use crate::terrain::site::{self, Bed, Map};
+use crate::stages::Stages;
 
 pub struct Simulation<const D: usize> {
-    pub case: Case,
+    case: Case,
     pub soil: Soil<D>,
+    /// The boundary particles, in cell order (a soil particle's boundary
+    /// neighbours sit together in memory).
     pub walls: Walls<D>,
-    /// Current material constants (stages replace them).
+    /// The stages and the material they have made current.
+    pub stages: Stages,
+    /// The constants of the current materials.
     pub materials: Vec<DruckerPrager>,
     pub kernel: Kernel,
     pub time: Real,
     pub steps: u64,
     /// The last time step taken.
     pub dt: Real,
-    /// Index of the next stage to apply.
-    pub(crate) next_stage: usize,
-    pub(crate) lo: Vector<D>,
-    pub(crate) hi: Vector<D>,
-    pub(crate) soil_cells: CellList<D>,
-    pub(crate) wall_cells: CellList<D>,
-    /// The state being computed (the half step, then the next step).
-    pub(crate) scratch: State<D>,
-    /// Scratch space of the reordering.
-    seen: Vec<bool>,
-    pub(crate) rates: Vec<Rate<D>>,
-    /// The friction walls' push on each soil particle (`boundary`); empty
-    /// when no wall has the friction condition.
-    pub(crate) pushes: Vec<Vector<D>>,
-    /// Scratch space of the pair sums.
-    pub(crate) scratch_space: Scratch<D>,
-    /// Steps between reorderings of the soil by cell (None: never; for the
-    /// benchmark that measures what reordering buys).
-    pub reorder_interval: Option<u64>,
-    /// A field case's grid and source (for the hazard outputs).
-    pub map: Option<Map>,
+    /// The box the soil must stay in.
+    pub lo: Vector<D>,
+    pub hi: Vector<D>,
+    /// A field case's site (the bed of the terrain contact and the hazard
+    /// maps' grid); None for a tank.
+    pub site: Option<Site<D>>,
     /// Volume of the soil that left the terrain (field cases), m^3.
     pub lost_volume: Real,
-    /// A field case's terrain surface (for the terrain contact).
-    pub(crate) bed: Option<Bed<D>>,
 }
 
-/// Steps between reorderings of the soil by cell: often enough that
-/// neighbours stay close in memory as the flow mixes, rarely enough that the
-/// copy costs nothing measurable (`talus bench`).
-const REORDER_INTERVAL: u64 = 10;
-
 impl<const D: usize> Simulation<D> {
-    /// Builds the particles of a case: a column in its tank, or a field
-    /// case's release on its terrain (which reads the case's rasters: the
-    /// error names the key, the file and the problem).
-    pub fn new(case: Case) -> Result<Self, String> {
+    /// A simulation of `case` from its `scene` at t = 0.
+    pub fn new(case: Case, scene: Scene<D>) -> Self {
         assert_eq!(
             case.dimension, D,
             "case dimension and solver dimension differ"
         );
-        let (soil, walls, (lo, hi), map, bed) = if case.is_field() {
-            let site = site::build::<D>(&case)?;
-            let (lo, hi) = (site.lo, site.hi);
-            (
-                site.soil,
-                site.walls,
-                (lo, hi),
-                Some(site.map),
-                Some(site.bed),
-            )
-        } else {
-            (
-                geometry::soil::<D>(&case),
-                geometry::walls::<D>(&case),
-                geometry::domain_box::<D>(&case),
-                None,
-                None,
-            )
-        };
         let h = case.resolution.h_over_dx * case.resolution.dx;
         let kernel = Kernel::new(case.numerics.kernel, h, D);
-        let cells = || {
-            let grid = CellList::new(lo, hi, kernel.support());
-            match case.period() {
-                Some(length) => grid.periodic_along_x(length, kernel.support()),
-                None => grid,
-            }
-        };
-        let fit = case.numerics.dp_fit.expect("resolved");
-        let materials = vec![DruckerPrager::new(&case.material, fit)];
-        let n = soil.len();
+        let stages = Stages::new(&case);
         let mut sim = Self {
-            soil_cells: cells(),
-            wall_cells: cells(),
-            scratch: soil.state.clone(),
-            seen: Vec::new(),
-            rates: vec![Rate::default(); n],
-            pushes: Vec::new(),
-            scratch_space: Scratch::default(),
-            reorder_interval: Some(REORDER_INTERVAL),
-            case,
-            soil,
+            materials: vec![DruckerPrager::new(stages.current(), dp_fit(&case))],
+            stages,
+            soil: scene.soil,
             walls: Walls::default(),
-            materials,
             kernel,
             time: 0.0,
             steps: 0,
             dt: 0.0,
-            next_stage: 0,
-            lo,
-            hi,
-            map,
-            bed,
+            lo: scene.lo,
+            hi: scene.hi,
+            site: scene.site,
             lost_volume: 0.0,
+            case,
         };
-        sim.set_walls(walls);
-        Ok(sim)
+        let mut cells = sim.cell_list();
+        cells.build(&scene.walls.x);
+        sim.walls = scene.walls.permuted(cells.order());
+        sim
     }
 
-    /// A simulation continued from a saved state: the case (with its stages
-    /// applied up to `next_stage`), the soil, the clock.
-    /// Fails when the soil does not fit the case (a checkpoint of another version).
+    /// A simulation continued from a saved state: the soil, the clock and
+    /// the number of stages applied. Fails when the soil or the stages do
+    /// not fit the case (a checkpoint of another version).
     pub fn restore(
         case: Case,
+        scene: Scene<D>,
         soil: Soil<D>,
         time: Real,
         steps: u64,
-        next_stage: usize,
+        stages_applied: usize,
     ) -> Result<Self, String> {
-        let mut sim = Self::new(case)?;
+        let mut sim = Self::new(case, scene);
         // A field case may have lost particles off its terrain.
         let fits =
-            soil.len() == sim.soil.len() || (sim.map.is_some() && soil.len() < sim.soil.len());
+            soil.len() == sim.soil.len() || (sim.site.is_some() && soil.len() < sim.soil.len());
         if !fits {
             return Err(format!(
                 "the checkpoint holds {} soil particles where its case builds {}",
@@ -144,79 +90,35 @@ impl<const D: usize> Simulation<D> {
                 sim.soil.len()
             ));
         }
-        sim.scratch = soil.state.clone();
-        sim.rates.truncate(soil.len());
-        if !sim.pushes.is_empty() {
-            sim.pushes.truncate(soil.len());
-        }
+        sim.stages = Stages::restored(&sim.case, stages_applied)?;
+        sim.materials[0] = DruckerPrager::new(sim.stages.current(), dp_fit(&sim.case));
         sim.soil = soil;
         sim.time = time;
         sim.steps = steps;
-        sim.next_stage = next_stage;
         Ok(sim)
     }
 
-    /// Replaces the boundary particles (and their cell list), stored in cell
-    /// order so that a soil particle's boundary neighbours sit together.
-    pub fn set_walls(&mut self, walls: Walls<D>) {
-        self.wall_cells.build(&walls.x);
-        self.walls = walls.permuted(self.wall_cells.order());
-        self.wall_cells.build(&self.walls.x);
-        self.wall_cells.mark_reach();
-        let friction = self.walls.condition.contains(&WallCondition::Friction);
-        self.pushes = vec![Vector::<D>::zeros(); if friction { self.soil.len() } else { 0 }];
+    /// The case, as validated.
+    pub fn case(&self) -> &Case {
+        &self.case
     }
 
-    /// Stores the soil in cell order when the step count is due: the pair
-    /// loops then read neighbours from nearby memory however far the flow has
-    /// mixed (`talus bench` measures a shuffled block 2.6x slower without it).
-    pub(crate) fn reorder_when_due(&mut self) {
-        if self
-            .reorder_interval
-            .is_none_or(|k| !self.steps.is_multiple_of(k))
-        {
-            return;
-        }
-        self.soil_cells.build(&self.soil.x);
-        // The scratch state is rewritten from the soil before it is read.
-        self.soil.permute(self.soil_cells.order(), &mut self.seen);
-    }
-
-    /// The physics of a case's current materials (an associated function, so
-    /// that it borrows only what it reads).
-    pub(crate) fn model<'a>(
-        case: &Case,
-        kernel: Kernel,
-        materials: &'a [DruckerPrager],
-    ) -> Model<'a, D> {
-        Model {
-            kernel,
-            materials,
-            gravity: case.gravity::<D>(),
-            artificial_stress: case.numerics.artificial_stress,
-            inv_w_dx: 1.0 / kernel.w(case.resolution.dx),
-            viscosity: Viscosity::of(materials),
-            dissipation: case.dissipation,
+    /// An empty cell list over the simulation's box, with the kernel's
+    /// support as its cell size (periodic along a periodic x).
+    pub fn cell_list(&self) -> CellList<D> {
+        let support = self.kernel.support();
+        let grid = CellList::new(self.lo, self.hi, support);
+        match self.case.period() {
+            Some(length) => grid.periodic_along_x(length, support),
+            None => grid,
         }
     }
 
-    /// Applies every stage whose time has come (PHYSICS.md section 6).
+    /// Applies every stage whose time has come (docs/PHYSICS.md section 6).
     pub fn apply_stages(&mut self) {
-        let fit = self.case.numerics.dp_fit.expect("resolved");
-        while let Some(stage) = self.case.stages.get(self.next_stage) {
-            if stage.time > self.time {
-                break;
-            }
-            let params = stage.apply(&self.case.material);
-            self.case.material = params.clone();
-            self.materials[0] = DruckerPrager::new(&params, fit);
-            self.next_stage += 1;
+        if self.stages.apply_due(self.time) {
+            self.materials[0] = DruckerPrager::new(self.stages.current(), dp_fit(&self.case));
         }
-    }
-
-    /// The time of the next stage, if any (the integrator does not step past it).
-    pub fn next_stage_time(&self) -> Option<Real> {
-        self.case.stages.get(self.next_stage).map(|s| s.time)
     }
 
     /// Total kinetic energy of the soil, J (per metre of width in 2D).
@@ -296,21 +198,9 @@ impl<const D: usize> Simulation<D> {
             .map(|(v, m)| v * *m)
             .sum()
     }
+}
 
-    /// Mean number of neighbours (soil and boundary) within the kernel support of a soil particle.
-    pub fn mean_neighbours(&mut self) -> Real {
-        self.soil_cells.build(&self.soil.x);
-        let r2 = self.kernel.support().powi(2);
-        let mut count = 0usize;
-        for xi in &self.soil.x {
-            self.soil_cells.for_each_image(xi, |j, xi| {
-                let d = (xi - self.soil.x[j]).norm_squared();
-                count += (d < r2 && d > 0.0) as usize;
-            });
-            self.wall_cells.for_each_image(xi, |j, xi| {
-                count += ((xi - self.walls.x[j]).norm_squared() < r2) as usize;
-            });
-        }
-        count as Real / self.soil.len().max(1) as Real
-    }
+/// The case's Drucker-Prager fit (resolved at validation).
+fn dp_fit(case: &Case) -> crate::material::DpFit {
+    case.numerics.dp_fit.expect("resolved")
 }

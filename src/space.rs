@@ -152,6 +152,22 @@ pub fn symmetric_eigen<const D: usize>(a: &Matrix<D>) -> (Vector<D>, Matrix<D>) 
     (a.diagonal(), q)
 }
 
+/// Work generic over the dimension, called by `dispatch` with the
+/// dimension of a case: the one place the dimension is switched at run time.
+pub trait InDimension {
+    type Output;
+    fn call<const D: usize>(self) -> Self::Output;
+}
+
+/// Calls `work` in `dimension` (2 or 3, validated with the case).
+pub fn dispatch<W: InDimension>(dimension: usize, work: W) -> W::Output {
+    match dimension {
+        2 => work.call::<2>(),
+        3 => work.call::<3>(),
+        d => unreachable!("validated dimension, got {d}"),
+    }
+}
+
 /// The multi-indices `k` with `lo[a] <= k[a] < hi[a]` on every axis, in
 /// odometer order (axis 0 fastest); none if any range is empty. The one
 /// D-dimensional index loop of the project: lattices of particles, blocks

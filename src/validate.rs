@@ -13,7 +13,7 @@ use crate::case::Case;
 use crate::files::atomic_write;
 use crate::measure;
 use crate::output::plot::{profile_points, write_profiles_png};
-use crate::output::summary::{Status, Summary};
+use crate::run::summary::{Status, Summary};
 use crate::run::{self, RunOptions};
 use crate::space::Real;
 use anyhow::Context;

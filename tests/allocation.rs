@@ -4,6 +4,7 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
+use talus::integrator::Integrator;
 use talus::simulation::Simulation;
 
 struct Counting;
@@ -43,9 +44,10 @@ fn steps_allocate_nothing_once_warm() {
         .build()
         .unwrap();
     pool.install(|| {
-        let mut sim = Simulation::<2>::new(common::bui2008(&["resolution.dx=0.01"])).unwrap();
+        let mut sim = common::simulation::<2>(common::bui2008(&["resolution.dx=0.01"]));
+        let mut integrator = Integrator::new(&sim);
         assert_eq!(
-            count_after_warm_up(&mut sim),
+            count_after_warm_up(&mut sim, &mut integrator),
             0,
             "2D: allocations in 40 steps"
         );
@@ -53,20 +55,24 @@ fn steps_allocate_nothing_once_warm() {
             common::COLUMN_2D,
             &["dimension=3", "column.width=0.02", "domain.width=0.02"],
         );
-        let mut sim = Simulation::<3>::new(case).unwrap();
-        let n = count_after_warm_up(&mut sim);
+        let mut sim = common::simulation::<3>(case);
+        let mut integrator = Integrator::new(&sim);
+        let n = count_after_warm_up(&mut sim, &mut integrator);
         assert!(n < 10, "3D: {n} allocations in 40 steps");
     });
 }
 
 /// Allocations during 40 steps after 30 steps of warm-up.
-fn count_after_warm_up<const D: usize>(sim: &mut Simulation<D>) -> usize {
+fn count_after_warm_up<const D: usize>(
+    sim: &mut Simulation<D>,
+    integrator: &mut Integrator<D>,
+) -> usize {
     for _ in 0..30 {
-        sim.step().unwrap();
+        integrator.step(sim).unwrap();
     }
     let before = ALLOCATIONS.load(Ordering::Relaxed);
     for _ in 0..40 {
-        sim.step().unwrap();
+        integrator.step(sim).unwrap();
     }
     ALLOCATIONS.load(Ordering::Relaxed) - before
 }

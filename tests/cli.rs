@@ -2,23 +2,11 @@
 //! quick validation suite with all the outputs of its runs, resume, divergence
 //! and the quick benchmark.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn talus(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_talus"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("talus runs")
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use std::path::Path;
 
 mod common;
 use common::COLUMN_2D as GOOD;
+use common::{root, talus};
 
 /// Runs `talus check` on a case written from `text` and returns (success, stderr).
 fn check_text(text: &str, extra: &[&str]) -> (bool, String, String) {
@@ -46,6 +34,30 @@ fn assert_rejected(text: &str, extra: &[&str], needles: &[&str]) {
         assert!(err.contains(n), "`{n}` missing from: {err}");
     }
     assert!(!err.contains("panicked"), "{err}");
+}
+
+/// Stages are checked in time order, each on the material the earlier ones
+/// left (as the run applies them): a dilatancy angle above the friction
+/// angle of an earlier stage is refused, naming the stage of the file.
+#[test]
+fn stages_are_checked_on_the_material_they_change() {
+    let staged = format!(
+        "{GOOD}\n[[stages]]\ntime = 0.05\ndilatancy_angle = 25.0\n\
+         [[stages]]\ntime = 0.02\nfriction_angle = 20.0\n"
+    );
+    assert_rejected(&staged, &[], &["stages[0].dilatancy_angle", "[0, 20]"]);
+    let (ok, err, _) = check_text(&staged.replace("25.0", "15.0"), &[]);
+    assert!(ok, "{err}");
+}
+
+/// The keys of a field case are refused on a tank case, not ignored.
+#[test]
+fn gauges_on_a_tank_case_are_rejected() {
+    assert_rejected(
+        GOOD,
+        &["--set", "output.gauges=[{name = \"g\", x = 0.1}]"],
+        &["output.gauges", "only for a field case"],
+    );
 }
 
 #[test]

@@ -5,16 +5,9 @@
 
 mod common;
 
+use talus::integrator::Integrator;
 use talus::simulation::Simulation;
 use talus::space::{Real, Vector};
-
-/// Runs until `t` (stepping exactly onto it).
-fn run_to<const D: usize>(sim: &mut Simulation<D>, t: Real) {
-    sim.case.time.end = t;
-    while sim.time < t * (1.0 - 1e-12) {
-        sim.step().expect("no divergence");
-    }
-}
 
 /// Depth of the sheared layer, m.
 const DEPTH: Real = 0.05;
@@ -46,7 +39,8 @@ fn shear_decay_rate(dx: Real, h_over_dx: Real, viscosity: &str) -> Real {
             "initial_stress.state=\"zero\"",
         ],
     );
-    let mut sim = Simulation::<2>::new(case).unwrap();
+    let mut sim = common::simulation::<2>(case);
+    let mut integrator = Integrator::new(&sim);
     let k = std::f64::consts::PI / DEPTH;
     for i in 0..sim.soil.len() {
         let z = sim.soil.x[i][1];
@@ -57,9 +51,9 @@ fn shear_decay_rate(dx: Real, h_over_dx: Real, viscosity: &str) -> Real {
             .map(|i| sim.soil.mass[i] * sim.soil.v[i].norm_squared())
             .sum()
     };
-    run_to(&mut sim, 0.01);
+    common::run_to(&mut sim, &mut integrator, 0.01);
     let (t1, e1) = (sim.time, energy(&sim));
-    run_to(&mut sim, 0.06);
+    common::run_to(&mut sim, &mut integrator, 0.06);
     let (t2, e2) = (sim.time, energy(&sim));
     (e1 / e2).ln() / (t2 - t1)
 }

@@ -4,20 +4,11 @@
 
 mod common;
 
+use common::{root, talus};
+use talus::integrator::Integrator;
+use talus::simulation::Simulation;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn talus(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_talus"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("talus runs")
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 /// Runs a shipped case with overrides into `out`; returns summary.json.
 fn run(case: &str, out: &Path, sets: &[&str]) -> serde_json::Value {
@@ -170,7 +161,11 @@ fn yigong_runs_coarse_and_reports_its_gauges() {
     let (floor, bank) = (arrival(0).expect("reached the valley floor"), arrival(1));
     assert!(floor > 5.0, "arrived before the stage released it: {floor}");
     assert!(bank.is_none_or(|b| b >= floor), "{floor} then {bank:?}");
-    assert_eq!(s["settings"]["material"]["friction_angle"], 7.4);
+    // The case as given, and the stage that changed its material.
+    assert_eq!(s["settings"]["material"]["friction_angle"], 40.0);
+    let stage = &s["stages_applied"][0];
+    assert_eq!(stage["time"], 5.0);
+    assert_eq!(stage["material"]["friction_angle"], 7.4);
 }
 
 /// A 2D field case on a profile: one source for both dimensions; the maps
@@ -372,7 +367,7 @@ fn bad_terrain_input_is_a_clear_error_and_overwrites_nothing() {
 /// A layer of soil 4 m long and 2 m thick over flat ground (a profile
 /// from x = 0 to 60 m), no initial stress, thrown at velocity `v`, with the
 /// terrain's `[boundary]` table given.
-fn thrown(boundary: &str, v: [f64; 2]) -> talus::simulation::Simulation<2> {
+fn thrown(boundary: &str, v: [f64; 2]) -> (Simulation<2>, Integrator<2>) {
     let text = format!(
         r#"
 name = "throw"
@@ -398,11 +393,12 @@ state = "zero"
 "#
     );
     let case = talus::case::Case::parse(&text, "throw.toml", Path::new("."), &[]).unwrap();
-    let mut sim = talus::simulation::Simulation::<2>::new(case).unwrap();
+    let mut sim = common::simulation::<2>(case);
     for u in sim.soil.v.iter_mut() {
         *u = talus::space::Vector::<2>::new(v[0], v[1]);
     }
-    sim
+    let integrator = Integrator::new(&sim);
+    (sim, integrator)
 }
 
 /// Terrain contact: soil thrown at the ground at 100 m/s, without the
@@ -410,10 +406,10 @@ state = "zero"
 /// (never more than half a spacing under its surface).
 #[test]
 fn soil_thrown_at_the_terrain_does_not_go_through() {
-    let mut sim = thrown("", [0.0, -100.0]);
+    let (mut sim, mut integrator) = thrown("", [0.0, -100.0]);
     let mut lowest: f64 = 0.0;
     while sim.time < 0.08 {
-        sim.step().expect("no divergence");
+        integrator.step(&mut sim).expect("no divergence");
         lowest = sim.soil.x.iter().map(|x| x[1]).fold(lowest, f64::min);
     }
     assert_eq!(sim.soil.len(), 32, "particles were lost");
@@ -428,9 +424,9 @@ fn soil_thrown_at_the_terrain_does_not_go_through() {
 #[test]
 fn soil_thrown_onto_a_friction_terrain_loses_its_sliding_speed() {
     let along = |boundary: &str| -> f64 {
-        let mut sim = thrown(boundary, [100.0, -100.0]);
+        let (mut sim, mut integrator) = thrown(boundary, [100.0, -100.0]);
         while sim.time < 0.05 {
-            sim.step().expect("no divergence");
+            integrator.step(&mut sim).expect("no divergence");
         }
         sim.soil.v.iter().map(|v| v[0]).sum::<f64>() / sim.soil.len() as f64
     };
@@ -583,6 +579,19 @@ fn bad_release_and_terrain_keys_are_clear_errors() {
         &["no soil particle at resolution.dx = 1000"],
     );
     check(&frank, &["dimension=2"], &["terrain.dem", "dimension = 3"]);
+    // The keys of a tank case are refused on a field case, not ignored.
+    for key in [
+        "output.profile_times=[1.0]",
+        "output.field_times=[1.0]",
+        "reference.moved_threshold=0.1",
+    ] {
+        let name = key
+            .split('=')
+            .next()
+            .unwrap()
+            .trim_end_matches(".moved_threshold");
+        check(&frank, &[key], &[name, "only for a tank case"]);
+    }
     // A depth raster of both signs.
     let data = root().join("cases/data/mt_st_helens_2021");
     let depth = std::fs::read_to_string(data.join("landslide_depth.asc")).unwrap();

@@ -3,16 +3,9 @@
 mod common;
 
 use talus::boundary::Walls;
+use talus::integrator::Integrator;
 use talus::simulation::Simulation;
 use talus::space::{Real, Vector};
-
-/// Runs until `t` (stepping exactly onto it).
-fn run_to<const D: usize>(sim: &mut Simulation<D>, t: Real) {
-    sim.case.time.end = t;
-    while sim.time < t * (1.0 - 1e-12) {
-        sim.step().expect("no divergence");
-    }
-}
 
 /// A plane compression pulse travels at the P-wave speed
 /// c_s = sqrt((K + 4G/3)/rho) of PHYSICS.md section 4. The block has no walls
@@ -39,10 +32,11 @@ fn elastic_wave_travels_at_the_p_wave_speed() {
             "numerics.artificial_stress.epsilon=0.0",
         ],
     );
-    let mut sim = Simulation::<2>::new(case).unwrap();
-    sim.set_walls(Walls::default());
+    let mut sim = common::simulation::<2>(case);
+    sim.walls = Walls::default();
+    let mut integrator = Integrator::new(&sim);
     let m = sim.materials[0];
-    let (c, rho, nu) = (m.sound_speed, m.density, sim.case.material.poisson_ratio);
+    let (c, rho, nu) = (m.sound_speed, m.density, sim.case().material.poisson_ratio);
     let (z0, w, a) = (0.1, 0.024, 0.01);
     for i in 0..sim.soil.len() {
         let f = (-((sim.soil.x[i][1] - z0) / w).powi(2)).exp();
@@ -67,9 +61,9 @@ fn elastic_wave_travels_at_the_p_wave_speed() {
         }
         zv / v
     };
-    run_to(&mut sim, 0.001);
+    common::run_to(&mut sim, &mut integrator, 0.001);
     let (t1, z1) = (sim.time, peak(&sim));
-    run_to(&mut sim, 0.005);
+    common::run_to(&mut sim, &mut integrator, 0.005);
     let (t2, z2) = (sim.time, peak(&sim));
     let speed = (z2 - z1) / (t2 - t1);
     let error = (speed - c).abs() / c;
@@ -85,11 +79,12 @@ fn elastic_wave_travels_at_the_p_wave_speed() {
 #[test]
 fn column_at_rest_stays_at_rest() {
     let case = common::case(common::COLUMN_2D, &["resolution.dx=0.0025"]);
-    let mut sim = Simulation::<2>::new(case).unwrap();
-    run_to(&mut sim, 0.2);
-    let g = sim.case.numerics.gravity;
-    let rho = sim.case.material.density;
-    let h = sim.case.column().height;
+    let mut sim = common::simulation::<2>(case);
+    let mut integrator = Integrator::new(&sim);
+    common::run_to(&mut sim, &mut integrator, 0.2);
+    let g = sim.case().numerics.gravity;
+    let rho = sim.case().material.density;
+    let h = common::column(sim.case()).height;
     let max_disp = (0..sim.soil.len())
         .map(|i| (sim.soil.x[i] - sim.soil.x0[i]).norm())
         .fold(0.0, Real::max);
@@ -99,7 +94,7 @@ fn column_at_rest_stays_at_rest() {
     );
     assert!(sim.max_speed() < 5e-3, "max speed {}", sim.max_speed());
     assert!(
-        max_disp < 0.2 * sim.case.resolution.dx,
+        max_disp < 0.2 * sim.case().resolution.dx,
         "max displacement {max_disp}"
     );
     // Vertical stress against the geostatic profile, over the interior particles.
@@ -143,8 +138,9 @@ fn momentum_and_mass_are_conserved() {
     ] {
         let mut set = vec!["numerics.gravity=0.0", "initial_stress.state=\"zero\""];
         set.extend_from_slice(dissipation);
-        let mut sim = Simulation::<2>::new(common::case(text, &set)).unwrap();
-        sim.set_walls(Walls::default());
+        let mut sim = common::simulation::<2>(common::case(text, &set));
+        sim.walls = Walls::default();
+        let mut integrator = Integrator::new(&sim);
         let mut seed: u64 = 99;
         for i in 0..sim.soil.len() {
             seed = seed
@@ -164,7 +160,7 @@ fn momentum_and_mass_are_conserved() {
             .zip(&sim.soil.v)
             .map(|(m, v)| m * v.norm())
             .sum();
-        run_to(&mut sim, 0.02);
+        common::run_to(&mut sim, &mut integrator, 0.02);
         let p1 = sim.momentum();
         let m1: Real = sim.soil.mass.iter().sum();
         println!(
@@ -192,14 +188,15 @@ fn closed_box_keeps_mass_and_dissipates() {
             "domain.height=0.2",
         ],
     );
-    let mut sim = Simulation::<2>::new(case).unwrap();
+    let mut sim = common::simulation::<2>(case);
+    let mut integrator = Integrator::new(&sim);
     for i in 0..sim.soil.len() {
         let x = sim.soil.x[i];
         sim.soil.v[i] = Vector::<2>::new((x[1] - 0.025) * 20.0, -(x[0] - 0.025) * 20.0);
     }
     let e0 = sim.kinetic_energy();
     let m0: Real = sim.soil.mass.iter().sum();
-    run_to(&mut sim, 0.05);
+    common::run_to(&mut sim, &mut integrator, 0.05);
     let e1 = sim.kinetic_energy();
     println!("kinetic energy {e0:.3e} -> {e1:.3e} J/m");
     assert!(e1 < 0.5 * e0);
@@ -221,9 +218,10 @@ fn results_do_not_depend_on_thread_count() {
             .build()
             .unwrap();
         pool.install(|| {
-            let mut sim = Simulation::<2>::new(common::bui2008(&["resolution.dx=0.01"])).unwrap();
+            let mut sim = common::simulation::<2>(common::bui2008(&["resolution.dx=0.01"]));
+            let mut integrator = Integrator::new(&sim);
             for _ in 0..300 {
-                sim.step().unwrap();
+                integrator.step(&mut sim).unwrap();
             }
             (sim.soil.x.clone(), sim.soil.sigma.clone(), sim.time)
         })
@@ -248,8 +246,9 @@ fn results_do_not_depend_on_thread_count() {
 #[test]
 fn particle_order_changes_only_round_off() {
     let run = |reorder: Option<u64>, shuffle: bool| {
-        let mut sim = Simulation::<2>::new(common::bui2008(&["resolution.dx=0.01"])).unwrap();
-        sim.reorder_interval = reorder;
+        let mut sim = common::simulation::<2>(common::bui2008(&["resolution.dx=0.01"]));
+        let mut integrator = Integrator::new(&sim);
+        integrator.reorder_interval = reorder;
         if shuffle {
             let n = sim.soil.len() as u32;
             // A fixed permutation that scatters neighbours: k -> 37 k mod n.
@@ -259,7 +258,7 @@ fn particle_order_changes_only_round_off() {
         }
         let mut tension = false;
         for _ in 0..300 {
-            sim.step().unwrap();
+            integrator.step(&mut sim).unwrap();
             tension |= sim.soil.sigma.iter().any(|s| s.trace() > 0.0);
         }
         assert!(tension, "some particle in tension");
@@ -286,11 +285,12 @@ fn particle_order_changes_only_round_off() {
 /// A non-finite state stops the step with a diagnosis and keeps the last good state.
 #[test]
 fn divergence_is_reported_and_the_last_state_kept() {
-    let mut sim = Simulation::<2>::new(common::bui2008(&["resolution.dx=0.01"])).unwrap();
-    sim.step().unwrap();
+    let mut sim = common::simulation::<2>(common::bui2008(&["resolution.dx=0.01"]));
+    let mut integrator = Integrator::new(&sim);
+    integrator.step(&mut sim).unwrap();
     let good = sim.soil.x.clone();
     sim.soil.v[5][0] = Real::NAN;
-    let err = sim.step().unwrap_err();
+    let err = integrator.step(&mut sim).unwrap_err();
     assert!(err.0.contains("soil particle"), "{}", err.0);
     assert_eq!(sim.steps, 1);
     assert_eq!(sim.soil.x[0], good[0]);
@@ -310,8 +310,9 @@ fn three_dimensional_column_collapses() {
             "boundary.condition=\"free_slip\"",
         ],
     );
-    let mut sim = Simulation::<3>::new(case).unwrap();
-    run_to(&mut sim, 0.15);
+    let mut sim = common::simulation::<3>(case);
+    let mut integrator = Integrator::new(&sim);
+    common::run_to(&mut sim, &mut integrator, 0.15);
     let front = sim.soil.x.iter().map(|x| x[0]).fold(0.0, Real::max);
     println!("3D front after 0.15 s: {front:.4} m ({} steps)", sim.steps);
     assert!(front > 0.06, "the column should spread, front {front}");
@@ -330,22 +331,28 @@ fn stages_change_the_material_at_their_time() {
         "{}\n[[stages]]\ntime = 0.01\nfriction_angle = 10.0\ncohesion = 500.0\n",
         common::COLUMN_2D
     );
-    let mut sim = Simulation::<2>::new(common::case(&text, &[])).unwrap();
+    let mut sim = common::simulation::<2>(common::case(&text, &[]));
+    let mut integrator = Integrator::new(&sim);
     let before = sim.materials[0];
     let mut hit = false;
     while sim.time < 0.02 {
-        sim.step().unwrap();
+        integrator.step(&mut sim).unwrap();
         hit |= (sim.time - 0.01).abs() < 1e-15;
         if sim.time < 0.01 {
             assert_eq!(sim.materials[0].alpha_phi, before.alpha_phi);
         }
     }
-    sim.step().unwrap();
+    integrator.step(&mut sim).unwrap();
     let (alpha, k_c) = talus::material::DpFit::PlaneStrain.constants(10.0, 500.0);
     assert!(hit, "no step ended at the stage time");
     assert_eq!(sim.materials[0].alpha_phi, alpha);
     assert_eq!(sim.materials[0].k_c, k_c);
-    assert_eq!(sim.case.material.friction_angle, 10.0);
+    assert_eq!(sim.stages.current().friction_angle, 10.0);
+    assert_eq!(
+        sim.case().material.friction_angle,
+        30.0,
+        "the case is never changed"
+    );
 }
 
 /// A block sliding on a free-slip floor feels no tangential traction (the wall
@@ -361,12 +368,13 @@ fn free_slip_floor_exerts_no_friction_no_slip_does() {
                 &format!("boundary.condition=\"{condition}\""),
             ],
         );
-        let mut sim = Simulation::<2>::new(case).unwrap();
+        let mut sim = common::simulation::<2>(case);
+        let mut integrator = Integrator::new(&sim);
         for v in sim.soil.v.iter_mut() {
             v[0] = 0.5;
         }
         let p0 = sim.momentum()[0];
-        run_to(&mut sim, 0.05);
+        common::run_to(&mut sim, &mut integrator, 0.05);
         sim.momentum()[0] / p0
     };
     let (free, stuck) = (slide("free_slip"), slide("no_slip"));
@@ -397,8 +405,9 @@ fn coulomb_floor_friction_gives_the_rigid_block_acceleration() {
                 &format!("boundary.friction.mu={mu}"),
             ],
         );
-        let mut sim = Simulation::<2>::new(case).unwrap();
-        run_to(&mut sim, 0.2);
+        let mut sim = common::simulation::<2>(case);
+        let mut integrator = Integrator::new(&sim);
+        common::run_to(&mut sim, &mut integrator, 0.2);
         sim.momentum()[0] / sim.soil.mass.iter().sum::<Real>()
     };
     let theta = (20.0 as Real).to_radians();
@@ -432,8 +441,9 @@ fn time_integration_converges_at_second_order() {
                 &format!("time.cfl={cfl}"),
             ],
         );
-        let mut sim = Simulation::<2>::new(case).unwrap();
-        run_to(&mut sim, 0.004);
+        let mut sim = common::simulation::<2>(case);
+        let mut integrator = Integrator::new(&sim);
+        common::run_to(&mut sim, &mut integrator, 0.004);
         sim.soil.state.x
     };
     let reference = positions(0.025);
@@ -469,9 +479,10 @@ fn periodic_layer_is_the_same_in_every_column() {
             "initial_stress.state=\"zero\"",
         ],
     );
-    let mut sim = Simulation::<2>::new(case).unwrap();
-    run_to(&mut sim, 0.05);
-    let dx = sim.case.resolution.dx;
+    let mut sim = common::simulation::<2>(case);
+    let mut integrator = Integrator::new(&sim);
+    common::run_to(&mut sim, &mut integrator, 0.05);
+    let dx = sim.case().resolution.dx;
     let layers = (0.03 / dx).round() as usize;
     for k in 0..layers {
         let row: Vec<usize> = (0..sim.soil.len())

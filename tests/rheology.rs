@@ -3,6 +3,7 @@
 
 mod common;
 
+use talus::integrator::Integrator;
 use talus::simulation::Simulation;
 use talus::space::Real;
 
@@ -58,9 +59,10 @@ periodic = true
     let (g, rho, depth) = (
         case.numerics.gravity,
         case.material.density,
-        case.column().height,
+        common::column(&case).height,
     );
-    let mut sim = Simulation::<2>::new(case).unwrap();
+    let mut sim = common::simulation::<2>(case);
+    let mut integrator = Integrator::new(&sim);
     let rheology = sim.materials[0].mu_i.expect("mu(I) material");
     let tan = theta.tan();
     let i_theta = rheology.i0 * (tan - rheology.mu_s) / (rheology.mu_2 - tan);
@@ -70,7 +72,7 @@ periodic = true
             * (rho * g * theta.cos() / rheology.grain_density).sqrt()
             * (depth.powf(1.5) - (depth - z).max(0.0).powf(1.5))
     };
-    let dx = sim.case.resolution.dx;
+    let dx = sim.case().resolution.dx;
     let layers = (depth / dx).round() as usize;
     let mean_speed = |sim: &Simulation<2>| -> Vec<Real> {
         let mut sum = vec![0.0; layers];
@@ -92,10 +94,7 @@ periodic = true
         let samples = 10;
         for s in 1..=samples {
             let t = start + 0.05 * s as Real;
-            sim.case.time.end = t;
-            while sim.time < t * (1.0 - 1e-12) {
-                sim.step().expect("no divergence");
-            }
+            common::run_to(&mut sim, &mut integrator, t);
             for (m, u) in mean.iter_mut().zip(mean_speed(&sim)) {
                 *m += u / samples as Real;
             }
@@ -147,8 +146,9 @@ fn large_mu_i_viscosity_limits_the_time_step() {
         let mut set = mu_i.to_vec();
         let key = format!("material.mu_i.grain_diameter={d}");
         set.push(&key);
-        let mut sim = Simulation::<2>::new(common::case(common::COLUMN_2D, &set)).unwrap();
-        sim.step().unwrap();
+        let mut sim = common::simulation::<2>(common::case(common::COLUMN_2D, &set));
+        let mut integrator = Integrator::new(&sim);
+        integrator.step(&mut sim).unwrap();
         sim.dt
     };
     let small = dt_with("1e-4");

@@ -14,8 +14,8 @@
 use super::FrictionLaw;
 use crate::particles::State;
 use crate::space::Real;
+use crate::terrain::bed::Bed;
 use crate::terrain::field::{Field, normal};
-use crate::terrain::site::Bed;
 use rayon::prelude::*;
 
 /// Puts every particle that has sunk into the terrain `bed` back on it.

@@ -1,4 +1,4 @@
-//! Basal friction on walls and terrain (PHYSICS.md section 6).
+//! Basal friction on walls and terrain (docs/PHYSICS.md section 6).
 //!
 //! A wall particle with the `friction` condition shows the soil the
 //! free-slip mirror image (`physics::Side::mirror_image`: no tangential

@@ -1,12 +1,12 @@
 //! The boundary: fixed wall and terrain particles, what they show the soil
 //! (images), the basal friction they apply, and the terrain contact that
-//! catches what gets past them (PHYSICS.md section 6). One mechanism serves
+//! catches what gets past them (docs/PHYSICS.md section 6). One mechanism serves
 //! the tank walls of laboratory cases and the terrain of field cases: both
 //! are `Walls`, both take one of the `WallCondition`s, and friction acts on
 //! the walls' normal push in both.
 //!
 //! - `images`: in each soil-wall pair the wall side is an image of the soil
-//!   particle (Bui et al. 2008 style, as PHYSICS.md section 6 suggests):
+//!   particle (Bui et al. 2008 style, as docs/PHYSICS.md section 6 suggests):
 //!   its density, stress and artificial stress, and its velocity reversed
 //!   (no slip) or mirrored across the wall (free slip, friction).
 //! - `friction`: the friction laws and the Coulomb impulse on the normal push.

@@ -3,7 +3,6 @@
 //!
 //! Every key is documented in `docs/case-reference.md`.
 
-pub mod geometry;
 pub mod site;
 
 use crate::boundary::FrictionLaw;
@@ -24,6 +23,8 @@ pub struct CaseError {
     pub message: String,
 }
 
+/// A case, validated: every key in range, every default resolved. What it
+/// sets up is `Case::setup`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Case {
@@ -36,18 +37,18 @@ pub struct Case {
     #[serde(default)]
     pub numerics: Numerics,
     pub material: MaterialParams,
-    /// A tank case: the soil column ...
+    /// A tank case: the soil column ... (`setup`)
     #[serde(default)]
-    pub column: Option<Column>,
+    column: Option<Column>,
     /// ... and its tank.
     #[serde(default)]
-    pub domain: Option<Domain>,
+    domain: Option<Domain>,
     /// A field case: the terrain ...
     #[serde(default)]
-    pub terrain: Option<site::Terrain>,
+    terrain: Option<site::Terrain>,
     /// ... and the mass released on it.
     #[serde(default)]
-    pub release: Option<site::Release>,
+    release: Option<site::Release>,
     #[serde(default)]
     pub boundary: BoundarySettings,
     /// Dissipation terms beside the material's viscosity (`dissipation`).
@@ -65,6 +66,23 @@ pub struct Case {
     /// Measured data to compare the final state with.
     #[serde(default)]
     pub reference: Option<Reference>,
+}
+
+/// What a case sets up, one kind or the other (the file's `[column]` and
+/// `[domain]`, or `[terrain]` and `[release]`; validation refuses any other
+/// combination, naming the keys).
+#[derive(Clone, Copy, Debug)]
+pub enum Setup<'a> {
+    /// A soil column in a tank: the laboratory collapses.
+    Tank {
+        column: &'a Column,
+        domain: &'a Domain,
+    },
+    /// A mass released on real terrain.
+    Field {
+        terrain: &'a site::Terrain,
+        release: &'a site::Release,
+    },
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -372,25 +390,30 @@ impl Case {
         g
     }
 
+    /// What the case sets up.
+    pub fn setup(&self) -> Setup<'_> {
+        self.kind().expect("validated: a tank or a field case")
+    }
+
+    /// The kind of case its keys give, or what is wrong with them.
+    fn kind(&self) -> Result<Setup<'_>, String> {
+        match (&self.column, &self.domain, &self.terrain, &self.release) {
+            (Some(column), Some(domain), None, None) => Ok(Setup::Tank { column, domain }),
+            (None, None, Some(terrain), Some(release)) => Ok(Setup::Field { terrain, release }),
+            _ => Err(
+                "expected either [column] and [domain] (a soil column in a tank) or \
+                 [terrain] and [release] (a field case), and not both"
+                    .into(),
+            ),
+        }
+    }
+
     /// The period along x of a periodic domain.
     pub fn period(&self) -> Option<Real> {
-        let d = self.domain.as_ref()?;
-        d.periodic.then_some(d.length)
-    }
-
-    /// The soil column of a tank case.
-    pub fn column(&self) -> &Column {
-        self.column.as_ref().expect("a tank case (validated)")
-    }
-
-    /// The tank of a tank case.
-    pub fn domain(&self) -> &Domain {
-        self.domain.as_ref().expect("a tank case (validated)")
-    }
-
-    /// Whether the case is a field case (terrain and release) rather than a tank.
-    pub fn is_field(&self) -> bool {
-        self.terrain.is_some()
+        match self.setup() {
+            Setup::Tank { domain, .. } => domain.periodic.then_some(domain.length),
+            Setup::Field { .. } => None,
+        }
     }
 
     /// Times at which the run must stop exactly for an output, sorted.
@@ -484,8 +507,7 @@ impl Case {
         }
         let phi = self.material.friction_angle.to_radians();
         self.initial_stress.k0.get_or_insert(1.0 - phi.sin());
-        self.stages
-            .sort_by(|a, b| a.time.partial_cmp(&b.time).unwrap());
+        self.stages.sort_by(|a, b| a.time.total_cmp(&b.time));
         if let Some(r) = &mut self.reference {
             for p in [&mut r.surface, &mut r.failure].into_iter().flatten() {
                 if p.is_relative() {
@@ -493,6 +515,22 @@ impl Case {
                 }
             }
         }
+    }
+
+    /// The material after each stage, in time order, each stage changing
+    /// the material the earlier ones left (as `stages::Stages` applies
+    /// them), named by the stage's key in the file.
+    fn staged_materials(&self) -> Vec<(String, MaterialParams)> {
+        let mut order: Vec<usize> = (0..self.stages.len()).collect();
+        order.sort_by(|&a, &b| self.stages[a].time.total_cmp(&self.stages[b].time));
+        let mut m = self.material.clone();
+        order
+            .into_iter()
+            .map(|k| {
+                m = self.stages[k].apply(&m);
+                (format!("stages[{k}]"), m.clone())
+            })
+            .collect()
     }
 
     /// Range checks of every value; the message names the key and the expected range.
@@ -551,12 +589,7 @@ impl Case {
         .map(|(k, v, r)| (k.to_string(), v, r))
         .collect();
         checks.extend(material_checks("material", &self.material));
-        let staged: Vec<(String, MaterialParams)> = self
-            .stages
-            .iter()
-            .enumerate()
-            .map(|(k, s)| (format!("stages[{k}]"), s.apply(&self.material)))
-            .collect();
+        let staged = self.staged_materials();
         for (k, s) in self.stages.iter().enumerate() {
             checks.push((format!("stages[{k}].time"), s.time, Range::NonNegative));
         }
@@ -599,18 +632,9 @@ impl Case {
         if self.dimension == 2 && self.boundary.side_walls.is_some() {
             return Err("key `boundary.side_walls`: only for dimension = 3".into());
         }
-        match (&self.column, &self.domain, &self.terrain, &self.release) {
-            (Some(column), Some(domain), None, None) => {
-                self.validate_tank(column, domain, &mut checks)?
-            }
-            (None, None, Some(terrain), Some(release)) => self.validate_field(terrain, release)?,
-            _ => {
-                return Err(
-                    "expected either [column] and [domain] (a soil column in a tank) or \
-                     [terrain] and [release] (a field case), and not both"
-                        .into(),
-                );
-            }
+        match self.kind()? {
+            Setup::Tank { column, domain } => self.validate_tank(column, domain, &mut checks)?,
+            Setup::Field { terrain, release } => self.validate_field(terrain, release)?,
         }
         if let Some(law) = &self.boundary.friction {
             checks.extend(friction_checks("boundary.friction", law));
@@ -694,6 +718,13 @@ impl Case {
         for (key, value, range) in checks.drain(..) {
             range.check(&key, value)?;
         }
+        if !self.output.gauges.is_empty() {
+            return Err(
+                "key `output.gauges`: only for a field case (a tank case reports \
+                 its front and profiles)"
+                    .into(),
+            );
+        }
         if domain.periodic {
             if (column.length - domain.length).abs() > 1e-12 * domain.length {
                 return Err(format!(
@@ -751,6 +782,20 @@ impl Case {
         }
         if self.boundary.side_walls.is_some() {
             return Err("key `boundary.side_walls`: only for a tank case".into());
+        }
+        for (key, given) in [
+            (
+                "output.profile_times",
+                !self.output.profile_times.is_empty(),
+            ),
+            ("output.field_times", !self.output.field_times.is_empty()),
+            ("reference", self.reference.is_some()),
+        ] {
+            if given {
+                return Err(format!(
+                    "key `{key}`: only for a tank case (a field case reports hazard maps)"
+                ));
+            }
         }
         Ok(())
     }

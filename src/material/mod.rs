@@ -1,7 +1,7 @@
 //! Granular material: Drucker-Prager elasto-plasticity with non-associated
-//! flow and the Jaumann stress rate (PHYSICS.md section 3; paper Eq. 3-11;
+//! flow and the Jaumann stress rate (docs/PHYSICS.md section 3; paper Eq. 3-11;
 //! Bui et al. 2008), plus the liquid-regime rheology: the constant artificial
-//! viscosity of Eq. 17 or the mu(I) rheology (PHYSICS.md section 7).
+//! viscosity of Eq. 17 or the mu(I) rheology (docs/PHYSICS.md section 7).
 //!
 //! Stress is tension-positive. `I1 = tr sigma`, `s = sigma - I1/3 I`,
 //! `J2 = s:s/2`. Yield `f = sqrt(J2) + alpha_phi I1 - k_c`, plastic potential
@@ -28,7 +28,7 @@ pub enum DpFit {
 
 impl DpFit {
     /// The default fit of a dimension: plane strain in 2D, the triaxial
-    /// compression cone in 3D (PHYSICS.md section 3).
+    /// compression cone in 3D (docs/PHYSICS.md section 3).
     pub fn default_for(dim: usize) -> Self {
         if dim == 2 {
             DpFit::PlaneStrain

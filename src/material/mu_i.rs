@@ -1,4 +1,4 @@
-//! The mu(I) rheology of the liquid regime (PHYSICS.md section 7; Jop,
+//! The mu(I) rheology of the liquid regime (docs/PHYSICS.md section 7; Jop,
 //! Forterre & Pouliquen 2006), as a viscous stress added to the
 //! Drucker-Prager stress of the solid regime.
 

@@ -1,13 +1,10 @@
-//! Everything a run writes into its folder (DESIGN.md "Outputs"): frames
+//! The file formats of a run's outputs (DESIGN.md "Outputs"): frames
 //! (`frames/*.vtu` + `frames.pvd`, or CSV), `series.csv`, `final.csv`,
-//! `summary.json`, and the profile plot. Every file is written atomically:
-//! through `files::atomic_write`.
+//! profiles and velocity fields, and the plots. Every file is written
+//! atomically (`files::atomic_write`).
 
-pub mod checkpoint;
 pub mod csv;
-pub mod hazard;
 pub mod plot;
-pub mod summary;
 pub mod vtk;
 
 use crate::boundary::Walls;

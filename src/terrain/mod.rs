@@ -1,9 +1,8 @@
 //! Real terrain: rasters (DEMs, release thickness) read from and written to
-//! the formats GIS tools use, fields over the plan (rasters, profiles), the
-//! boundary particles under a surface, and the site of a field case (terrain
-//! and release mass) built from its case keys.
+//! the formats GIS tools use, fields over the plan (rasters, profiles), and
+//! the bed of a field case (the terrain surface with the release mass on it
+//! or cut out of it). `scene::field` builds the particles from them.
 
+pub mod bed;
 pub mod field;
-pub mod particles;
 pub mod raster;
-pub mod site;

@@ -1,8 +1,48 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
-use std::path::Path;
-use talus::case::Case;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use talus::case::{Case, Column, Setup};
+use talus::integrator::Integrator;
+use talus::scene::Scene;
+use talus::simulation::Simulation;
+use talus::space::Real;
+
+/// The project's root (where `cases/` is).
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Runs the `talus` binary from the project's root.
+pub fn talus(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("talus runs")
+}
+
+/// The simulation of a case at t = 0 (its scene built).
+pub fn simulation<const D: usize>(case: Case) -> Simulation<D> {
+    let scene = Scene::build(&case).unwrap_or_else(|e| panic!("{e}"));
+    Simulation::new(case, scene)
+}
+
+/// Runs until `t` (stepping exactly onto it).
+pub fn run_to<const D: usize>(sim: &mut Simulation<D>, integrator: &mut Integrator<D>, t: Real) {
+    while sim.time < t * (1.0 - 1e-12) {
+        integrator.step_until(sim, t).expect("no divergence");
+    }
+}
+
+/// The soil column of a tank case.
+pub fn column(case: &Case) -> &Column {
+    match case.setup() {
+        Setup::Tank { column, .. } => column,
+        Setup::Field { .. } => panic!("a tank case"),
+    }
+}
 
 /// A case from TOML text with `--set` style overrides.
 pub fn case(text: &str, overrides: &[&str]) -> Case {

@@ -1,10 +1,12 @@
 //! `summary.json`: what ran, how fast, how it ended, and its headline results.
 
-use super::hazard::FieldResults;
 use crate::case::Case;
 use crate::files::atomic_write;
 use crate::measure::{Headline, Profile};
+use crate::report::hazard::FieldResults;
+use crate::report::tank::TimedProfile;
 use crate::space::Real;
+use crate::stages::AppliedStage;
 use serde::Serialize;
 use std::path::Path;
 
@@ -60,18 +62,12 @@ pub struct Summary {
     /// The free surface at the end (its front and height are in `headline`).
     #[serde(skip)]
     pub final_profile: Profile,
-    /// The case with every default filled in: exactly what ran.
+    /// The case as it was given, with every default filled in: exactly
+    /// what ran (stages change the material, never this).
     pub settings: Case,
-}
-
-/// The free surface at one time.
-#[derive(Clone, Debug, Serialize)]
-pub struct TimedProfile {
-    pub t: Real,
-    pub front_m: Real,
-    pub height_at_wall_m: Real,
-    #[serde(skip)]
-    pub profile: Profile,
+    /// The stages applied, in time order, each with the whole material it made.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub stages_applied: Vec<AppliedStage>,
 }
 
 impl Summary {

@@ -10,9 +10,9 @@
 //! resolved to a spacing (a staircase of steps dx high at most, smoothed by
 //! the kernel). Each particle's normal is the surface normal above it.
 
-use super::field::{Field, normal};
 use crate::boundary::{WallCondition, Walls};
 use crate::space::{Real, Vector, indices};
+use crate::terrain::field::{Field, normal};
 
 /// Boundary particles under the surface `z = surface(plan)` over the plan
 /// box `[lo, hi]` (axes before the last; the last components are ignored),

@@ -17,13 +17,13 @@
 //! The maxima are taken every time step; a cell has been reached (impacted,
 //! arrival time) once its depth exceeds `output.depth_threshold`.
 
-use super::plot;
 use crate::case::OutputSettings;
 use crate::measure::THICK_LAYERS;
+use crate::output::plot;
 use crate::particles::Soil;
+use crate::scene::Map;
 use crate::space::{Real, Vector};
 use crate::terrain::raster::Raster;
-use crate::terrain::site::Map;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 

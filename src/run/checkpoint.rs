@@ -1,20 +1,19 @@
 //! Checkpoints: everything a run needs to continue bit-identically (the
-//! resolved case with its stages applied so far, the soil state, the clock,
-//! and the output bookkeeping), as `checkpoint.bin` in the run folder:
-//! the magic `TALUSCK4`, one byte for the dimension, then the state encoded
+//! resolved case, how many of its stages have been applied, the soil state,
+//! the clock, the report so far and the output bookkeeping), as
+//! `checkpoint.bin` in the run folder: the magic `TALUSCK5`, one byte for the dimension, then the state encoded
 //! by postcard (serde). Written atomically.
 
-use super::csv::SeriesRow;
-use super::hazard::HazardMaps;
 use crate::case::Case;
 use crate::files::atomic_write;
-use crate::measure::Profile;
+use crate::output::csv::SeriesRow;
 use crate::particles::Soil;
+use crate::report::Report;
 use crate::space::Real;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-const MAGIC: &[u8; 8] = b"TALUSCK4";
+const MAGIC: &[u8; 8] = b"TALUSCK5";
 pub const FILE: &str = "checkpoint.bin";
 
 #[derive(Serialize, Deserialize)]
@@ -27,13 +26,11 @@ pub struct Checkpoint<const D: usize> {
     pub time: Real,
     pub steps: u64,
     pub dt: Real,
-    pub next_stage: usize,
+    pub stages_applied: usize,
     pub next_output: Real,
     pub frames: Vec<(Real, String)>,
     pub series: Vec<SeriesRow>,
-    pub profiles: Vec<(Real, Profile)>,
-    /// A field case's hazard maps so far.
-    pub hazard: Option<HazardMaps>,
+    pub report: Report,
     /// Volume of the soil that left the terrain so far.
     pub lost_volume: Real,
     /// Wall seconds of all earlier segments of the run.

@@ -1,33 +1,46 @@
-//! Initial particles of a column-collapse case: a lattice-filled soil column
-//! against the wall at x = 0 on the floor at z = 0, and boundary particles
-//! filling `layers` spacings outside the tank (floor, end walls, and the side
-//! walls at y = 0 and y = width in 3D).
+//! The scene of a column-collapse case: a lattice-filled soil column against
+//! the wall at x = 0 on the floor at z = 0, and boundary particles filling
+//! `layers` spacings outside the tank (floor, end walls, and the side walls
+//! at y = 0 and y = width in 3D).
 
-use super::{Case, InitialState};
+use super::{Scene, initial_stress};
 use crate::boundary::Walls;
+use crate::case::{Case, Column, Domain};
 use crate::particles::Soil;
-use crate::space::{Real, Tensor3, Vector, indices};
+use crate::space::{Real, Vector, indices};
+
+/// Builds the scene of a tank case.
+pub fn build<const D: usize>(case: &Case, column: &Column, domain: &Domain) -> Scene<D> {
+    let (lo, hi) = domain_box::<D>(case, column, domain);
+    Scene {
+        soil: soil::<D>(case, column),
+        walls: walls::<D>(case, domain),
+        lo,
+        hi,
+        site: None,
+    }
+}
 
 /// Extent of the tank interior: `[0, length] x [0, width] x [0, height]`
 /// (the y extent only in 3D). The last axis is vertical.
-pub fn interior<const D: usize>(case: &Case) -> Vector<D> {
+fn interior<const D: usize>(domain: &Domain) -> Vector<D> {
     let mut e = Vector::<D>::zeros();
-    e[0] = case.domain().length;
+    e[0] = domain.length;
     if D == 3 {
-        e[1] = case.domain().width.expect("resolved");
+        e[1] = domain.width.expect("resolved");
     }
-    e[D - 1] = case.domain().height.expect("resolved");
+    e[D - 1] = domain.height.expect("resolved");
     e
 }
 
 /// Extent of the column: `length x width x height`.
-fn column<const D: usize>(case: &Case) -> Vector<D> {
+fn extent<const D: usize>(column: &Column) -> Vector<D> {
     let mut e = Vector::<D>::zeros();
-    e[0] = case.column().length;
+    e[0] = column.length;
     if D == 3 {
-        e[1] = case.column().width.expect("validated");
+        e[1] = column.width.expect("validated");
     }
-    e[D - 1] = case.column().height;
+    e[D - 1] = column.height;
     e
 }
 
@@ -42,27 +55,18 @@ fn lattice<const D: usize>(lo: Vector<D>, hi: Vector<D>, dx: Real, mut f: impl F
     }
 }
 
-/// The soil column, at rest, with the case's initial stress:
-/// geostatic `sigma_v = -rho g_z (H - z)` (g_z the component of gravity normal to the floor), `sigma_h = K0 sigma_v` (both horizontal
-/// and the out-of-plane components), or zero.
-pub fn soil<const D: usize>(case: &Case) -> Soil<D> {
+/// The soil column, at rest, with the case's initial stress at its depth
+/// `H - z` (`scene::initial_stress`, with g_z the component of gravity
+/// normal to the floor).
+fn soil<const D: usize>(case: &Case, column: &Column) -> Soil<D> {
     let dx = case.resolution.dx;
     let m = &case.material;
     let mass = m.density * dx.powi(D as i32);
-    let k0 = case.initial_stress.k0.expect("resolved");
     let g = -case.gravity::<D>()[D - 1];
-    let h = case.column().height;
+    let h = column.height;
     let mut soil = Soil::default();
-    lattice(Vector::<D>::zeros(), column::<D>(case), dx, |x| {
-        let sigma = match case.initial_stress.state {
-            InitialState::Geostatic => {
-                let sv = -m.density * g * (h - x[D - 1]);
-                let mut s = Tensor3::from_diagonal_element(k0 * sv);
-                s[(D - 1, D - 1)] = sv;
-                s
-            }
-            InitialState::Zero => Tensor3::zeros(),
-        };
+    lattice(Vector::<D>::zeros(), extent::<D>(column), dx, |x| {
+        let sigma = initial_stress::<D>(case, g, h - x[D - 1]);
         soil.push(x, m.density, mass, sigma, 0);
     });
     soil
@@ -73,13 +77,13 @@ pub fn soil<const D: usize>(case: &Case) -> Soil<D> {
 /// each points to the nearest interior point (floor: +z, walls: inwards,
 /// edges and corners: diagonal). Side-wall particles (3D: outside only in y)
 /// take `boundary.side_walls`, all others `boundary.condition`.
-pub fn walls<const D: usize>(case: &Case) -> Walls<D> {
+fn walls<const D: usize>(case: &Case, domain: &Domain) -> Walls<D> {
     let dx = case.resolution.dx;
     let pad = case.boundary.layers.expect("resolved") as Real * dx;
-    let inner = interior::<D>(case);
+    let inner = interior::<D>(domain);
     let (mut lo, mut hi) = (Vector::<D>::repeat(-pad), inner + Vector::<D>::repeat(pad));
     hi[D - 1] = inner[D - 1];
-    if case.domain().periodic {
+    if domain.periodic {
         (lo[0], hi[0]) = (0.0, inner[0]);
     }
     let mut walls = Walls {
@@ -104,13 +108,17 @@ pub fn walls<const D: usize>(case: &Case) -> Walls<D> {
 
 /// The box a soil particle must stay in: the tank grown by the boundary layers,
 /// twice as tall as the walls; leaving it means the run has diverged.
-pub fn domain_box<const D: usize>(case: &Case) -> (Vector<D>, Vector<D>) {
+fn domain_box<const D: usize>(
+    case: &Case,
+    column: &Column,
+    domain: &Domain,
+) -> (Vector<D>, Vector<D>) {
     let pad = case.boundary.layers.expect("resolved") as Real * case.resolution.dx;
-    let inner = interior::<D>(case);
+    let inner = interior::<D>(domain);
     let mut lo = Vector::<D>::repeat(-pad);
     let mut hi = inner + Vector::<D>::repeat(pad);
-    hi[D - 1] = 2.0 * inner[D - 1].max(case.column().height) + pad;
-    if case.domain().periodic {
+    hi[D - 1] = 2.0 * inner[D - 1].max(column.height) + pad;
+    if domain.periodic {
         (lo[0], hi[0]) = (0.0, inner[0]);
     }
     (lo, hi)

@@ -1,0 +1,121 @@
+//! What `talus check` reports: the case's particles, neighbours, time step
+//! and an estimate of the run's steps, wall time and memory, from three
+//! timed steps; nothing is written.
+
+use crate::case::Case;
+use crate::integrator::Integrator;
+use crate::physics::Rate;
+use crate::scene::Scene;
+use crate::simulation::Simulation;
+use crate::space::{InDimension, Matrix, Real, Tensor3, Vector, dispatch};
+use std::fmt;
+use std::time::Instant;
+
+/// A case's plan: what it would run.
+pub struct Plan {
+    pub case: Case,
+    pub soil: usize,
+    pub boundary: usize,
+    pub mean_neighbours: Real,
+    pub h: Real,
+    pub dt: Real,
+    pub steps: u64,
+    pub estimated_wall_s: Real,
+    pub estimated_memory_bytes: usize,
+    pub threads: usize,
+    /// A field case's release volume: by its thickness on the lattice, and in particles.
+    pub release_volume: Option<(Real, Real)>,
+}
+
+impl Plan {
+    /// Builds the particles and times a few steps, without writing anything.
+    pub fn of(case: &Case) -> Result<Plan, String> {
+        struct Of<'a>(&'a Case);
+        impl InDimension for Of<'_> {
+            type Output = Result<Plan, String>;
+            fn call<const D: usize>(self) -> Self::Output {
+                plan::<D>(self.0)
+            }
+        }
+        dispatch(case.dimension, Of(case))
+    }
+}
+
+fn plan<const D: usize>(case: &Case) -> Result<Plan, String> {
+    let mut sim = Simulation::<D>::new(case.clone(), Scene::build(case)?);
+    let mut integrator = Integrator::new(&sim);
+    // One step to warm up (thread pool, first allocations), then three timed.
+    let _ = integrator.step(&mut sim);
+    let start = Instant::now();
+    for _ in 0..3 {
+        let _ = integrator.step(&mut sim);
+    }
+    let per_step = start.elapsed().as_secs_f64() / 3.0;
+    let dt = sim.dt;
+    let steps = (case.time.end / dt).ceil() as u64;
+    let per_soil = 2
+        * (std::mem::size_of::<Vector<D>>() * 3
+            + std::mem::size_of::<Tensor3>()
+            + 3 * std::mem::size_of::<Real>()
+            + 2)
+        + std::mem::size_of::<Rate<D>>()
+        + std::mem::size_of::<Matrix<D>>()
+        + 8;
+    let per_wall = 2 * std::mem::size_of::<Vector<D>>() + 8;
+    Ok(Plan {
+        case: case.clone(),
+        soil: sim.soil.len(),
+        boundary: sim.walls.len(),
+        mean_neighbours: integrator.mean_neighbours(&sim),
+        h: sim.kernel.h(),
+        dt,
+        steps,
+        estimated_wall_s: per_step * steps as Real,
+        estimated_memory_bytes: per_soil * sim.soil.len() + per_wall * sim.walls.len(),
+        threads: rayon::current_num_threads(),
+        release_volume: sim
+            .site
+            .as_ref()
+            .map(|s| (s.map.release_volume, sim.soil_volume())),
+    })
+}
+
+impl fmt::Display for Plan {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let case = &self.case;
+        writeln!(
+            f,
+            "  case {} ({}D), kernel {:?}, h = {:.4e} m (h/dx = {}), Drucker-Prager fit {:?}",
+            case.name,
+            case.dimension,
+            case.numerics.kernel,
+            self.h,
+            case.resolution.h_over_dx,
+            case.numerics.dp_fit.expect("resolved")
+        )?;
+        writeln!(
+            f,
+            "  particles: {} soil, {} boundary; {:.1} neighbours per soil particle",
+            self.soil, self.boundary, self.mean_neighbours
+        )?;
+        if let Some((sampled, particles)) = self.release_volume {
+            writeln!(
+                f,
+                "  release: {particles:.4e} m^{d} in particles, {sampled:.4e} m^{d} by the release's thickness on the lattice",
+                d = case.dimension
+            )?;
+        }
+        writeln!(
+            f,
+            "  time step {:.3e} s at rest -> about {} steps to t = {} s",
+            self.dt, self.steps, case.time.end
+        )?;
+        write!(
+            f,
+            "  estimated wall time {:.0} s on {} threads (from three timed steps), memory about {:.1} MiB",
+            self.estimated_wall_s,
+            self.threads,
+            self.estimated_memory_bytes as f64 / 1048576.0
+        )
+    }
+}

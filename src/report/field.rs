@@ -1,0 +1,71 @@
+//! The report of a field case: the hazard maps (`hazard`) taken after every
+//! step, and at the end their rasters and pictures with the field's headline
+//! numbers (runout, H/L, areas, volumes, time to rest, gauges).
+
+use super::hazard::{self, FieldResults, HazardMaps, Snapshot};
+use crate::output::csv::SeriesRow;
+use crate::scene::Site;
+use crate::simulation::Simulation;
+use crate::space::Real;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// What a field case has measured so far.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct FieldReport {
+    hazard: HazardMaps,
+}
+
+impl FieldReport {
+    /// Nothing reached yet, on the grid of `site`.
+    pub fn new<const D: usize>(sim: &Simulation<D>, site: &Site<D>) -> Self {
+        Self {
+            hazard: HazardMaps::new(&site.map.ground, sim.case().output.depth_threshold),
+        }
+    }
+
+    /// The travel of the front from the top of the source now (for `series.csv`).
+    pub fn front<const D: usize>(sim: &Simulation<D>, site: &Site<D>) -> Real {
+        sim.travel(site.map.source_top)
+    }
+
+    /// Takes the current state into the hazard maps.
+    pub fn update<const D: usize>(&mut self, sim: &Simulation<D>, site: &Site<D>) {
+        let now = snapshot(sim, site);
+        self.hazard.update(&now, sim.time);
+    }
+
+    /// The hazard maps (rasters and pictures, into `out`) and the headline numbers.
+    pub fn finish<const D: usize>(
+        &self,
+        sim: &Simulation<D>,
+        site: &Site<D>,
+        out: &Path,
+        series: &[SeriesRow],
+    ) -> anyhow::Result<FieldResults> {
+        let case = sim.case();
+        let deposit = snapshot(sim, site);
+        hazard::write::<D>(out, &case.name, &site.map, &self.hazard, &deposit)?;
+        let mean_speeds: Vec<(Real, Real)> = series.iter().map(|r| (r.t, r.mean_speed)).collect();
+        Ok(FieldResults::new(
+            &site.map,
+            &self.hazard,
+            &deposit,
+            sim.initial_volume() + sim.lost_volume,
+            sim.lost_volume,
+            &mean_speeds,
+            &case.output,
+            case.resolution.dx,
+        ))
+    }
+}
+
+/// Depth, speed and energy of the soil now on the site's grid.
+fn snapshot<const D: usize>(sim: &Simulation<D>, site: &Site<D>) -> Snapshot {
+    Snapshot::of(
+        &site.map.ground,
+        &sim.soil,
+        sim.case().resolution.dx,
+        &sim.densities(),
+    )
+}

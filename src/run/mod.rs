@@ -1,0 +1,281 @@
+//! Running a case: the time loop with its frames, series and checkpoints,
+//! progress and divergence handling. What is measured of the case's kind
+//! is the `report`'s; `summary` and `checkpoint` are the run's own files.
+
+pub mod checkpoint;
+pub mod summary;
+
+use crate::case::{Case, FrameFormat};
+use crate::integrator::Integrator;
+use crate::output::csv::{SeriesRow, write_particles, write_series};
+use crate::output::{rows, vtk};
+use crate::report::Report;
+use crate::scene::Scene;
+use crate::simulation::Simulation;
+use crate::space::{InDimension, Real, dispatch};
+use anyhow::Context;
+use checkpoint::Checkpoint;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+use summary::{Particles, Status, Summary};
+
+/// Set by Ctrl-C or SIGTERM: the run stops at the end of the step with status `interrupted`.
+pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+pub struct RunOptions {
+    pub out: PathBuf,
+    pub quiet: bool,
+}
+
+/// Runs a case to its end time (or until it diverges or is interrupted),
+/// writing every output into `opts.out`.
+pub fn run(case: Case, opts: &RunOptions) -> anyhow::Result<Summary> {
+    struct Start<'a>(Case, &'a RunOptions);
+    impl InDimension for Start<'_> {
+        type Output = anyhow::Result<Summary>;
+        fn call<const D: usize>(self) -> Self::Output {
+            Runner::<D>::new(self.0, self.1)?.run()
+        }
+    }
+    dispatch(case.dimension, Start(case, opts))
+}
+
+/// Continues the run in `opts.out` from its checkpoint, to the same result
+/// (bit for bit) as a run that was never interrupted.
+pub fn resume(opts: &RunOptions) -> anyhow::Result<Summary> {
+    struct Resume<'a>(Vec<u8>, &'a RunOptions);
+    impl InDimension for Resume<'_> {
+        type Output = anyhow::Result<Summary>;
+        fn call<const D: usize>(self) -> Self::Output {
+            let c = Checkpoint::<D>::decode(&self.0).map_err(anyhow::Error::msg)?;
+            Runner::<D>::resume(c, self.1)?.run()
+        }
+    }
+    let (dim, payload) = checkpoint::read(&opts.out).map_err(anyhow::Error::msg)?;
+    dispatch(dim, Resume(payload, opts))
+}
+
+struct Runner<'a, const D: usize> {
+    sim: Simulation<D>,
+    integrator: Integrator<D>,
+    report: Report,
+    opts: &'a RunOptions,
+    frames: Vec<(Real, String)>,
+    series: Vec<SeriesRow>,
+    next_output: Real,
+    /// Wall seconds of earlier segments (before a resume).
+    wall_before: Real,
+}
+
+impl<'a, const D: usize> Runner<'a, D> {
+    fn new(case: Case, opts: &'a RunOptions) -> anyhow::Result<Self> {
+        // Built before anything is written: a case that fails to build
+        // leaves an earlier run's folder as it was.
+        let next_output = case.time.output_interval;
+        let scene = Scene::build(&case).map_err(anyhow::Error::msg)?;
+        let sim = Simulation::new(case, scene);
+        std::fs::create_dir_all(opts.out.join("frames"))
+            .with_context(|| format!("cannot create {}", opts.out.display()))?;
+        let mut runner = Self {
+            next_output,
+            integrator: Integrator::new(&sim),
+            report: Report::new(&sim),
+            sim,
+            opts,
+            frames: Vec::new(),
+            series: Vec::new(),
+            wall_before: 0.0,
+        };
+        runner.report.update(&runner.sim);
+        runner.output("frame_0000")?;
+        Ok(runner)
+    }
+
+    fn resume(c: Checkpoint<D>, opts: &'a RunOptions) -> anyhow::Result<Self> {
+        let scene = Scene::build(&c.case).map_err(anyhow::Error::msg)?;
+        let mut sim = Simulation::restore(c.case, scene, c.soil, c.time, c.steps, c.stages_applied)
+            .map_err(anyhow::Error::msg)?;
+        sim.dt = c.dt;
+        sim.lost_volume = c.lost_volume;
+        Ok(Self {
+            integrator: Integrator::new(&sim),
+            sim,
+            report: c.report,
+            opts,
+            frames: c.frames,
+            series: c.series,
+            next_output: c.next_output,
+            wall_before: c.wall_seconds,
+        })
+    }
+
+    fn path(&self, name: &str) -> PathBuf {
+        self.opts.out.join(name)
+    }
+
+    fn checkpoint(&self, wall: Real) -> anyhow::Result<()> {
+        let sim = &self.sim;
+        Checkpoint {
+            case: sim.case().clone(),
+            soil: sim.soil.clone(),
+            time: sim.time,
+            steps: sim.steps,
+            dt: sim.dt,
+            stages_applied: sim.stages.applied(),
+            next_output: self.next_output,
+            frames: self.frames.clone(),
+            series: self.series.clone(),
+            report: self.report.clone(),
+            lost_volume: sim.lost_volume,
+            wall_seconds: wall,
+        }
+        .write(&self.opts.out)
+        .context("writing the checkpoint")
+    }
+
+    fn run(mut self) -> anyhow::Result<Summary> {
+        let start = Instant::now();
+        let wall = |start: &Instant, before: Real| before + start.elapsed().as_secs_f64();
+        let case = self.sim.case();
+        let end = case.time.end;
+        let interval = case.time.output_interval;
+        let every = case.checkpoint.interval;
+        let stops = case.output_stops();
+        let mut last_checkpoint = Instant::now();
+        let bar = progress_bar(end, self.opts.quiet);
+        let mut status = Status::Completed;
+        let mut diagnosis = None;
+        while self.sim.time < end * (1.0 - 1e-12) {
+            if INTERRUPTED.load(Ordering::Relaxed) {
+                status = Status::Interrupted;
+                break;
+            }
+            let stop = stops.iter().copied().find(|&s| s > self.sim.time);
+            let stepped = self
+                .integrator
+                .step_until(&mut self.sim, stop.unwrap_or(end).min(end));
+            if let Err(d) = stepped {
+                status = Status::Diverged;
+                diagnosis = Some(d.0);
+                self.output("last_good")?;
+                break;
+            }
+            self.report.update(&self.sim);
+            let t = self.sim.time;
+            if stop == Some(t) {
+                self.report.stop(&self.sim, t, &self.opts.out)?;
+            }
+            if t >= self.next_output * (1.0 - 1e-9) || t >= end * (1.0 - 1e-12) {
+                let name = format!("frame_{:04}", self.frames.len());
+                self.output(&name)?;
+                self.next_output += interval;
+            }
+            if last_checkpoint.elapsed().as_secs_f64() >= every {
+                self.checkpoint(wall(&start, self.wall_before))?;
+                last_checkpoint = Instant::now();
+            }
+            bar.set_position((t * 1e3) as u64);
+            bar.set_message(format!("step {}, dt {:.2e} s", self.sim.steps, self.sim.dt));
+        }
+        bar.finish_and_clear();
+        let wall = wall(&start, self.wall_before);
+        self.checkpoint(wall)?;
+        self.finish(status, diagnosis, wall)
+    }
+
+    /// A frame and a row of the series at the current time.
+    fn output(&mut self, name: &str) -> anyhow::Result<()> {
+        let sim = &self.sim;
+        let (front, height_at_wall) = self.report.front(sim);
+        let rest = sim.case().output.rest_speed;
+        self.series.push(SeriesRow {
+            t: sim.time,
+            step: sim.steps,
+            dt: sim.dt,
+            kinetic_energy: sim.kinetic_energy(),
+            max_speed: sim.max_speed(),
+            front,
+            height_at_wall,
+            mean_speed: sim.mean_speed(),
+            moving_volume: sim.moving_volume(rest),
+        });
+        write_series(&self.path("series.csv"), &self.series)?;
+        let all = || rows(&sim.soil, &sim.walls, sim.case().material.density);
+        let format = sim.case().output.frames;
+        if matches!(format, FrameFormat::Vtu | FrameFormat::Both) {
+            let file = format!("{name}.vtu");
+            vtk::write_vtu(&self.path("frames").join(&file), all())?;
+            self.frames.push((sim.time, format!("frames/{file}")));
+            vtk::write_pvd(&self.path("frames.pvd"), &self.frames)?;
+        }
+        if matches!(format, FrameFormat::Csv | FrameFormat::Both) {
+            write_particles(&self.path("frames").join(format!("{name}.csv")), all())?;
+            if format == FrameFormat::Csv {
+                self.frames.push((sim.time, format!("frames/{name}.csv")));
+            }
+        }
+        Ok(())
+    }
+
+    fn finish(
+        &self,
+        status: Status,
+        diagnosis: Option<String>,
+        wall: Real,
+    ) -> anyhow::Result<Summary> {
+        let sim = &self.sim;
+        write_particles(
+            &self.path("final.csv"),
+            rows(&sim.soil, &sim.walls, sim.case().material.density),
+        )?;
+        let results = self.report.finish(sim, &self.opts.out, &self.series)?;
+        let summary = Summary {
+            case: sim.case().name.clone(),
+            dimension: D,
+            particles: Particles {
+                soil: sim.soil.len(),
+                boundary: sim.walls.len(),
+            },
+            steps: sim.steps,
+            simulated_time_s: sim.time,
+            wall_seconds: wall,
+            particle_steps_per_second: sim.soil.len() as Real * sim.steps as Real / wall.max(1e-9),
+            threads: rayon::current_num_threads(),
+            status,
+            diagnosis,
+            smoothing_length_m: sim.kernel.h(),
+            last_dt_s: sim.dt,
+            headline: results.headline,
+            field: results.field,
+            profiles: results.profiles,
+            final_profile: results.final_profile,
+            settings: sim.case().clone(),
+            stages_applied: sim.stages.history(),
+        };
+        summary.write(&self.path("summary.json"))?;
+        Ok(summary)
+    }
+}
+
+fn progress_bar(end: Real, quiet: bool) -> ProgressBar {
+    let bar = ProgressBar::new((end * 1e3).ceil() as u64);
+    if quiet || !std::io::stderr().is_terminal() {
+        bar.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} ms simulated ({per_sec})  [{elapsed_precise}, ETA {eta}]  {msg}",
+        )
+        .expect("valid template"),
+    );
+    bar
+}
+
+/// `out/<case name>` unless `--out` says otherwise.
+pub fn default_out(case: &Case, out: Option<&Path>) -> PathBuf {
+    out.map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("out").join(&case.name))
+}

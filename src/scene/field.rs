@@ -1,0 +1,286 @@
+//! The scene of a field case, built from its `[terrain]` and `[release]`
+//! keys: the release mass (soil particles), the terrain under it (boundary
+//! particles), the box the flow must stay in, and the grid of the hazard
+//! maps. One source for 2D (a profile) and 3D (a DEM, or a profile with a
+//! cross-section).
+//!
+//! Every surface is a `Field` over the plan: the terrain height `z_t`, the
+//! depth `cut` of the mass below the terrain surface (releases cut out of a
+//! DEM) and its thickness `t`. The mass lies between its bed `z_t - cut`
+//! and its top `z_t - cut + t`; the terrain particles lie under the bed. Soil
+//! and terrain share the case's lattice (spacing dx, points at `(k + 1/2) dx`
+//! on every axis; the plan lattice starts at the terrain's lower-left corner):
+//! in each plan column the soil takes the lattice levels in `[bed, top)`, so
+//! a column holds `t/dx` particles give or take one and the released volume
+//! converges with dx (`talus check` and `summary.json` state it beside the
+//! release's own volume).
+//!
+//! Map coordinates are used as they are (a DEM in UTM or state-plane metres
+//! is 1e5-1e7 m from its origin): in f64 they resolve 1e-9 m there, so no
+//! local origin is needed.
+
+use super::layer::{below, plan_lattice};
+use super::{Scene, initial_stress};
+use crate::case::Case;
+use crate::case::site::{Release, Terrain};
+use crate::particles::Soil;
+use crate::space::{Real, Vector};
+use crate::terrain::bed::Bed;
+use crate::terrain::field::Field;
+use crate::terrain::raster::Raster;
+
+/// A field case's site: the bed the terrain contact keeps the soil above,
+/// and the grid of the hazard maps.
+pub struct Site<const D: usize> {
+    pub bed: Bed<D>,
+    pub map: Map,
+}
+
+/// What the hazard outputs need of the site.
+#[derive(Clone, Debug)]
+pub struct Map {
+    /// The grid of the hazard rasters (the DEM's; for a profile terrain
+    /// cells of dx over the plan, one row in 2D), its values the bed height
+    /// (the terrain under the mass), NaN off the terrain.
+    pub ground: Raster,
+    /// The extension the rasters are written with (`asc`, `tif`).
+    pub extension: String,
+    /// The highest point of the release's top surface (x, y, z; y = 0 in 2D).
+    pub source_top: [Real; 3],
+    /// The release's volume by its own definition (raster cells or profile), m^3 (m^2 in 2D).
+    pub release_volume: Real,
+}
+
+/// Builds the scene of a field case. Errors name the key, the file and the problem.
+pub fn build<const D: usize>(
+    case: &Case,
+    terrain: &Terrain,
+    release: &Release,
+) -> Result<Scene<D>, String> {
+    let dx = case.resolution.dx;
+    let bed = Bed::<D>::new(terrain, release)?;
+    let (lo, hi) = bed.plan_box();
+    let layers = case.boundary.layers.expect("resolved");
+    let plan_points: Real = (0..D - 1).map(|a| ((hi[a] - lo[a]) / dx).floor()).product();
+    let estimate = plan_points * (layers as Real + 1.0);
+    if estimate > u32::MAX as Real {
+        return Err(format!(
+            "key `resolution.dx` = {dx}: gives about {estimate:.2e} terrain particles, expected at most {} (u32 indices)",
+            u32::MAX
+        ));
+    }
+    let (soil, release_volume, source_top) = fill(case, &bed, &lo, &hi);
+    let walls = below(
+        &bed,
+        bed.normal_step(dx),
+        &lo,
+        &hi,
+        dx,
+        layers,
+        case.boundary.condition,
+    );
+    if soil.is_empty() {
+        return Err(format!(
+            "key `release`: no soil particle at resolution.dx = {dx}: the release is nowhere \
+             thicker than half a spacing, or it lies off the terrain"
+        ));
+    }
+    let up = D - 1;
+    let z_lo = walls
+        .x
+        .iter()
+        .map(|x| x[up])
+        .fold(Real::INFINITY, Real::min)
+        - dx;
+    let z_top = soil
+        .x
+        .iter()
+        .map(|x| x[up])
+        .fold(Real::NEG_INFINITY, Real::max);
+    let (mut lo_box, mut hi_box) = (lo, hi);
+    lo_box[up] = z_lo;
+    hi_box[up] = z_top + (z_top - z_lo) + 2.0 * case.resolution.h_over_dx * dx;
+    let grid = ground_grid(&bed, &lo, &hi, dx);
+    for (k, g) in case.output.gauges.iter().enumerate() {
+        if grid.cell_of(g.x, g.y).is_none() {
+            return Err(format!(
+                "key `output.gauges[{k}]` ({}) at ({}, {}): outside the terrain's grid, \
+                 x from {} to {}, y from {} to {}",
+                g.name,
+                g.x,
+                g.y,
+                grid.x0,
+                grid.x0 + grid.ncols as Real * grid.cell,
+                grid.y0,
+                grid.y0 + grid.nrows as Real * grid.cell
+            ));
+        }
+    }
+    let map = Map {
+        ground: grid,
+        extension: match &terrain.dem {
+            Some(p) => p
+                .extension()
+                .map(|e| e.to_string_lossy().to_lowercase())
+                .unwrap_or_else(|| "asc".into()),
+            None => "asc".into(),
+        },
+        source_top,
+        release_volume,
+    };
+    Ok(Scene {
+        soil,
+        walls,
+        lo: lo_box,
+        hi: hi_box,
+        site: Some(Site { bed, map }),
+    })
+}
+
+/// The soil: in each plan column the lattice levels from the bed up to the
+/// top, at rest, with the case's initial stress (geostatic: `sigma_v = -rho
+/// g (top - z)`, `sigma_h = K0 sigma_v`; or zero). Also returns the
+/// thickness integrated over the lattice columns (the release's volume as
+/// the lattice samples it) and the highest point of the top surface.
+fn fill<const D: usize>(
+    case: &Case,
+    bed: &Bed<D>,
+    lo: &Vector<D>,
+    hi: &Vector<D>,
+) -> (Soil<D>, Real, [Real; 3]) {
+    let dx = case.resolution.dx;
+    let m = &case.material;
+    let particle_mass = m.density * dx.powi(D as i32);
+    let g = case.numerics.gravity;
+    let up = D - 1;
+    let mut soil = Soil::default();
+    let mut volume = 0.0;
+    let mut top_point = [0.0, 0.0, Real::NEG_INFINITY];
+    plan_lattice(lo, hi, dx, |plan| {
+        let Some((base, t)) = bed.release_at(&plan) else {
+            return;
+        };
+        if t <= 0.0 {
+            return;
+        }
+        let top = base + t;
+        volume += t * dx.powi(up as i32);
+        if top > top_point[2] {
+            top_point = [plan[0], if D == 3 { plan[1] } else { 0.0 }, top];
+        }
+        let mut level = (base / dx - 0.5).ceil();
+        while (level + 0.5) * dx < top {
+            let mut x = plan;
+            x[up] = (level + 0.5) * dx;
+            let sigma = initial_stress::<D>(case, g, top - x[up]);
+            soil.push(x, m.density, particle_mass, sigma, 0);
+            level += 1.0;
+        }
+    });
+    (soil, volume, top_point)
+}
+
+/// The hazard maps' grid with the bed height in each cell: the DEM's own
+/// grid, or cells of dx over the plan of a profile terrain (one row in 2D).
+fn ground_grid<const D: usize>(bed: &Bed<D>, lo: &Vector<D>, hi: &Vector<D>, dx: Real) -> Raster {
+    let mut grid = match bed.dem() {
+        Some(dem) => dem.clone(),
+        None => {
+            let ncols = ((hi[0] - lo[0]) / dx).floor().max(1.0) as usize;
+            let nrows = if D == 3 {
+                ((hi[1] - lo[1]) / dx).floor().max(1.0) as usize
+            } else {
+                1
+            };
+            Raster {
+                ncols,
+                nrows,
+                x0: lo[0],
+                y0: if D == 3 { lo[1] } else { -0.5 * dx },
+                cell: dx,
+                values: vec![Real::NAN; ncols * nrows],
+                nodata: -9999.0,
+                geokeys: None,
+            }
+        }
+    };
+    for row in 0..grid.nrows {
+        for col in 0..grid.ncols {
+            let (x, y) = grid.centre(row, col);
+            let mut p = Vector::<D>::zeros();
+            p[0] = x;
+            if D == 3 {
+                p[1] = y;
+            }
+            grid.values[row * grid.ncols + col] = bed.at(&p).unwrap_or(Real::NAN);
+        }
+    }
+    grid
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    /// A 2D slope with a release on it: the soil fills the release from the
+    /// bed up (the particle count is the thickness over dx, column by
+    /// column), the terrain particles lie under the bed, and nothing lies
+    /// between them but the lattice's half spacing.
+    #[test]
+    fn release_on_a_profile_fills_from_the_bed_up() {
+        let text = r#"
+name = "t"
+dimension = 2
+[resolution]
+dx = 0.5
+[time]
+end = 1.0
+[material]
+density = 2000.0
+youngs_modulus = 1.0e6
+poisson_ratio = 0.3
+friction_angle = 30.0
+viscosity_alpha = 0.1
+[terrain]
+profile = [[0.0, 20.0], [40.0, 0.0], [60.0, 0.0]]
+[release]
+thickness_profile = [[4.0, 3.0], [12.0, 3.0]]
+"#;
+        let case = Case::parse(text, "t.toml", Path::new("."), &[]).unwrap();
+        let scene = Scene::<2>::build(&case).unwrap();
+        let site = scene.site.as_ref().unwrap();
+        let ground = |x: Real| (20.0 - 0.5 * x).max(0.0);
+        // 16 columns of 3 m: 6 levels each.
+        assert_eq!(scene.soil.len(), 16 * 6);
+        for x in &scene.soil.x {
+            assert!(x[1] >= ground(x[0]) && x[1] < ground(x[0]) + 3.0, "{x:?}");
+        }
+        for x in &scene.walls.x {
+            assert!(x[1] < ground(x[0]), "{x:?}");
+        }
+        // The lowest soil particle of each column is within a spacing of the
+        // highest terrain particle under it.
+        for c in 8..24 {
+            let xc = (c as Real + 0.5) * 0.5;
+            let column = |xs: &[Vector<2>]| -> Vec<Real> {
+                xs.iter()
+                    .filter(|x| (x[0] - xc).abs() < 1e-9)
+                    .map(|x| x[1])
+                    .collect()
+            };
+            let lowest = column(&scene.soil.x)
+                .into_iter()
+                .fold(Real::INFINITY, Real::min);
+            let highest = column(&scene.walls.x)
+                .into_iter()
+                .fold(Real::NEG_INFINITY, Real::max);
+            assert!(
+                (lowest - highest - 0.5).abs() < 1e-9,
+                "{lowest} over {highest}"
+            );
+        }
+        assert_eq!(site.map.source_top, [4.25, 0.0, ground(4.25) + 3.0]);
+        assert!((site.map.release_volume - 16.0 * 0.5 * 3.0).abs() < 1e-9);
+    }
+}
