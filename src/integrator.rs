@@ -20,7 +20,8 @@ use crate::case::Case;
 use crate::dissipation::{Dissipation, Viscosity};
 use crate::neighbours::CellList;
 use crate::particles::{Soil, State};
-use crate::physics::{ArtificialStress, Model, Neighbourhood, Rate, Scratch};
+use crate::physics::Buffers;
+use crate::physics::{ArtificialStress, Model, Neighbourhood, Rate};
 use crate::simulation::Simulation;
 use crate::space::{Real, Sym3, Vector};
 use rayon::prelude::*;
@@ -83,15 +84,15 @@ pub struct Integrator<const D: usize> {
     soil_cells: CellList<D>,
     wall_cells: CellList<D>,
     /// The state being computed (the half step, then the next step).
-    scratch: State<D>,
-    /// Scratch space of the reordering.
+    next: State<D>,
+    /// The buffer of the reordering.
     seen: Vec<bool>,
     rates: Vec<Rate<D>>,
     /// The friction walls' push on each soil particle (`boundary`); empty
     /// when no wall has the friction condition.
     pushes: Vec<Vector<D>>,
-    /// Scratch space of the pair sums.
-    sums: Scratch<D>,
+    /// The buffers of the pair sums.
+    buffers: Buffers<D>,
     /// Steps between reorderings of the soil by cell (None: never; for the
     /// benchmark that measures what reordering buys).
     pub reorder_interval: Option<u64>,
@@ -109,11 +110,11 @@ impl<const D: usize> Integrator<D> {
             params: Parameters::of(sim.case()),
             soil_cells: sim.cell_list(),
             wall_cells,
-            scratch: sim.soil.state.clone(),
+            next: sim.soil.state.clone(),
             seen: Vec::new(),
             rates: vec![Rate::default(); n],
             pushes: vec![Vector::<D>::zeros(); if friction { n } else { 0 }],
-            sums: Scratch::default(),
+            buffers: Buffers::default(),
             reorder_interval: Some(REORDER_INTERVAL),
         }
     }
@@ -132,10 +133,11 @@ impl<const D: usize> Integrator<D> {
         }
     }
 
-    /// Fills `self.rates` for the simulation's state or, with `scratch`, the scratch state.
-    fn evaluate(&mut self, sim: &Simulation<D>, scratch: bool) {
-        let state = if scratch {
-            &self.scratch
+    /// Fills `self.rates` for the simulation's state or, with `half_step`,
+    /// the half step's (in `self.next`).
+    fn evaluate(&mut self, sim: &Simulation<D>, half_step: bool) {
+        let state = if half_step {
+            &self.next
         } else {
             &sim.soil.state
         };
@@ -149,17 +151,17 @@ impl<const D: usize> Integrator<D> {
         };
         Self::model(&self.params, sim).rates(
             &around,
-            &mut self.sums,
+            &mut self.buffers,
             &mut self.rates,
             &mut self.pushes,
         );
     }
 
-    /// Writes the sub-step from the simulation's state into the scratch state.
+    /// Writes the sub-step from the simulation's state into `self.next`.
     fn advance(&mut self, sim: &Simulation<D>, dt: Real, substep: Substep) {
         advance(
             &sim.soil,
-            &mut self.scratch,
+            &mut self.next,
             Rates {
                 rates: &self.rates,
                 pushes: &self.pushes,
@@ -203,7 +205,7 @@ impl<const D: usize> Integrator<D> {
     /// materials' constant one plus mu(I)'s, m^2/s.
     fn max_kinematic_viscosity(&self, sim: &Simulation<D>) -> Real {
         let constant = sim.materials.iter().map(|m| m.kinematic_viscosity);
-        self.sums.max_kinematic_viscosity + constant.fold(0.0, Real::max)
+        self.buffers.max_kinematic_viscosity + constant.fold(0.0, Real::max)
     }
 
     /// Advances one time step. On divergence the state is left at the last
@@ -236,7 +238,7 @@ impl<const D: usize> Integrator<D> {
         self.advance(sim, dt, Substep::Full);
         if let Some(site) = &sim.site {
             contact::terrain(
-                &mut self.scratch,
+                &mut self.next,
                 &site.bed,
                 self.params.dx,
                 self.params.friction.as_ref(),
@@ -244,7 +246,7 @@ impl<const D: usize> Integrator<D> {
             self.drop_off_terrain(sim);
         }
         self.check(sim)?;
-        std::mem::swap(&mut sim.soil.state, &mut self.scratch);
+        std::mem::swap(&mut sim.soil.state, &mut self.next);
         sim.time = lands_on.unwrap_or(sim.time + dt);
         sim.steps += 1;
         sim.dt = dt;
@@ -262,7 +264,7 @@ impl<const D: usize> Integrator<D> {
             return;
         }
         self.soil_cells.build(&sim.soil.x);
-        // The scratch state is rewritten from the soil before it is read.
+        // `self.next` is rewritten from the soil before it is read.
         sim.soil.permute(self.soil_cells.order(), &mut self.seen);
     }
 
@@ -275,16 +277,16 @@ impl<const D: usize> Integrator<D> {
         let on = |x: &Vector<D>| {
             (0..up).all(|a| x[a] >= lo[a] && x[a] <= hi[a]) && (x[up] >= lo[up] || x[up].is_nan())
         };
-        if self.scratch.x.par_iter().all(on) {
+        if self.next.x.par_iter().all(on) {
             return;
         }
-        let keep: Vec<bool> = self.scratch.x.iter().map(on).collect();
+        let keep: Vec<bool> = self.next.x.iter().map(on).collect();
         let densities = sim.densities();
         sim.lost_volume += (0..keep.len())
             .filter(|&i| !keep[i])
             .map(|i| sim.soil.mass[i] / densities[sim.soil.material[i] as usize])
             .sum::<Real>();
-        self.scratch.retain(&keep);
+        self.next.retain(&keep);
         sim.soil.retain(&keep);
         let n = sim.soil.len();
         self.rates.truncate(n);
@@ -293,9 +295,9 @@ impl<const D: usize> Integrator<D> {
         }
     }
 
-    /// Every soil particle of the scratch state finite and inside the box.
+    /// Every soil particle of the state computed finite and inside the box.
     fn check(&self, sim: &Simulation<D>) -> Result<(), Diverged> {
-        let s = &self.scratch;
+        let s = &self.next;
         let bad = (0..s.len()).into_par_iter().find_first(|&i| {
             let finite = s.x[i].iter().chain(s.v[i].iter()).all(|c| c.is_finite())
                 && s.rho[i].is_finite()

@@ -15,7 +15,7 @@ pub struct Side<const D: usize> {
     pub(crate) stress_volume: Matrix<D>,
     /// Index into the material table (sound speed, viscosity alpha).
     pub(crate) material: u16,
-    /// Index of the particle's artificial stress in `Scratch::arts`, or
+    /// Index of the particle's artificial stress in `physics::Buffers::arts`, or
     /// `physics::NO_ART` (most particles are compressed and have none).
     pub(crate) art: u32,
 }

@@ -195,9 +195,9 @@ fn compressed<const D: usize>(s: &Matrix<D>) -> bool {
     })
 }
 
-/// Scratch space of `Model::rates`, kept between calls so that a step allocates nothing.
+/// The buffers of `Model::rates`, kept between calls so that a step allocates nothing.
 #[derive(Default)]
-pub struct Scratch<const D: usize> {
+pub struct Buffers<const D: usize> {
     sides: Vec<Side<D>>,
     /// The particles that may carry artificial stress, and their `R`.
     stretched: Vec<u32>,
@@ -349,24 +349,24 @@ impl<const D: usize> Model<'_, D> {
     }
 
     /// Decomposes the stress of the particles the pre-pass marked
-    /// `MAYBE_ART` (in parallel, into `scratch.arts`, reusing its buffers)
+    /// `MAYBE_ART` (in parallel, into `buffers.arts`, reusing its buffers)
     /// and points each that has artificial stress at its `R`: only those
     /// particles store one.
-    fn gather_artificial_stress(&self, soil: &State<D>, scratch: &mut Scratch<D>) {
-        scratch.stretched.clear();
-        scratch
+    fn gather_artificial_stress(&self, soil: &State<D>, buffers: &mut Buffers<D>) {
+        buffers.stretched.clear();
+        buffers
             .stretched
-            .extend((0..soil.len() as u32).filter(|&j| scratch.sides[j as usize].art == MAYBE_ART));
+            .extend((0..soil.len() as u32).filter(|&j| buffers.sides[j as usize].art == MAYBE_ART));
         let eps = self.artificial_stress.epsilon;
-        scratch
+        buffers
             .stretched
             .par_iter()
             .map(|&j| {
                 artificial_stress::<D>(&soil.sigma[j as usize].tensor(), soil.rho[j as usize], eps)
             })
-            .collect_into_vec(&mut scratch.arts);
-        for (k, &j) in scratch.stretched.iter().enumerate() {
-            scratch.sides[j as usize].art = if scratch.arts[k] == Matrix::<D>::zeros() {
+            .collect_into_vec(&mut buffers.arts);
+        for (k, &j) in buffers.stretched.iter().enumerate() {
+            buffers.sides[j as usize].art = if buffers.arts[k] == Matrix::<D>::zeros() {
                 NO_ART
             } else {
                 k as u32
@@ -381,7 +381,7 @@ impl<const D: usize> Model<'_, D> {
     pub fn rates(
         &self,
         around: &Neighbourhood<'_, D>,
-        scratch: &mut Scratch<D>,
+        buffers: &mut Buffers<D>,
         out: &mut [Rate<D>],
         pushes: &mut [Vector<D>],
     ) {
@@ -406,16 +406,16 @@ impl<const D: usize> Model<'_, D> {
                     },
                 }
             })
-            .collect_into_vec(&mut scratch.sides);
-        self.gather_artificial_stress(state, scratch);
-        scratch.max_kinematic_viscosity = if self.materials.iter().any(|m| m.mu_i.is_some()) {
-            self.add_viscous_stress(around, &mut scratch.sides, &mut scratch.viscous)
+            .collect_into_vec(&mut buffers.sides);
+        self.gather_artificial_stress(state, buffers);
+        buffers.max_kinematic_viscosity = if self.materials.iter().any(|m| m.mu_i.is_some()) {
+            self.add_viscous_stress(around, &mut buffers.sides, &mut buffers.viscous)
         } else {
             0.0
         };
         let gathered = Gathered {
-            sides: &scratch.sides,
-            arts: &scratch.arts,
+            sides: &buffers.sides,
+            arts: &buffers.arts,
             support: self.kernel.support(),
         };
         let friction = !pushes.is_empty();

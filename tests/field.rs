@@ -6,6 +6,7 @@ mod common;
 
 use common::{root, talus};
 use talus::integrator::Integrator;
+use talus::scene::Scene;
 use talus::simulation::Simulation;
 
 use std::path::{Path, PathBuf};
@@ -366,34 +367,11 @@ fn bad_terrain_input_is_a_clear_error_and_overwrites_nothing() {
 
 /// A layer of soil 4 m long and 2 m thick over flat ground (a profile
 /// from x = 0 to 60 m), no initial stress, thrown at velocity `v`, with the
-/// terrain's `[boundary]` table given.
-fn thrown(boundary: &str, v: [f64; 2]) -> (Simulation<2>, Integrator<2>) {
-    let text = format!(
-        r#"
-name = "throw"
-dimension = 2
-[resolution]
-dx = 0.5
-[time]
-end = 0.2
-[material]
-density = 2000.0
-youngs_modulus = 1.0e6
-poisson_ratio = 0.3
-friction_angle = 30.0
-viscosity_alpha = 0.1
-[terrain]
-profile = [[0.0, 0.0], [60.0, 0.0]]
-[release]
-thickness_profile = [[8.0, 2.0], [12.0, 2.0]]
-[initial_stress]
-state = "zero"
-[boundary]
-{boundary}
-"#
-    );
-    let case = talus::case::Case::parse(&text, "throw.toml", Path::new("."), &[]).unwrap();
-    let mut sim = common::simulation::<2>(case);
+/// terrain's `boundary` keys set.
+fn thrown(boundary: &[&str], v: [f64; 2]) -> (Simulation<2>, Integrator<2>) {
+    let mut set = vec!["initial_stress.state=\"zero\""];
+    set.extend_from_slice(boundary);
+    let mut sim = common::simulation::<2>(common::case(common::FIELD_2D, &set));
     for u in sim.soil.v.iter_mut() {
         *u = talus::space::Vector::<2>::new(v[0], v[1]);
     }
@@ -401,12 +379,61 @@ state = "zero"
     (sim, integrator)
 }
 
+/// A 2D slope with a release on it: the soil fills the release from the
+/// bed up (the particle count is the thickness over dx, column by
+/// column), the terrain particles lie under the bed, and nothing lies
+/// between them but the lattice's half spacing.
+#[test]
+fn release_on_a_profile_fills_from_the_bed_up() {
+    let case = common::case(
+        common::FIELD_2D,
+        &[
+            "terrain.profile=[[0.0, 20.0], [40.0, 0.0], [60.0, 0.0]]",
+            "release.thickness_profile=[[4.0, 3.0], [12.0, 3.0]]",
+        ],
+    );
+    let scene = Scene::<2>::build(&case).unwrap();
+    let site = scene.site.as_ref().unwrap();
+    let ground = |x: f64| (20.0 - 0.5 * x).max(0.0);
+    // 16 columns of 3 m: 6 levels each.
+    assert_eq!(scene.soil.len(), 16 * 6);
+    for x in &scene.soil.x {
+        assert!(x[1] >= ground(x[0]) && x[1] < ground(x[0]) + 3.0, "{x:?}");
+    }
+    for x in &scene.walls.x {
+        assert!(x[1] < ground(x[0]), "{x:?}");
+    }
+    // The lowest soil particle of each column is within a spacing of the
+    // highest terrain particle under it.
+    for c in 8..24 {
+        let xc = (c as f64 + 0.5) * 0.5;
+        let column = |xs: &[talus::space::Vector<2>]| -> Vec<f64> {
+            xs.iter()
+                .filter(|x| (x[0] - xc).abs() < 1e-9)
+                .map(|x| x[1])
+                .collect()
+        };
+        let lowest = column(&scene.soil.x)
+            .into_iter()
+            .fold(f64::INFINITY, f64::min);
+        let highest = column(&scene.walls.x)
+            .into_iter()
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(
+            (lowest - highest - 0.5).abs() < 1e-9,
+            "{lowest} over {highest}"
+        );
+    }
+    assert_eq!(site.map.source_top, [4.25, 0.0, ground(4.25) + 3.0]);
+    assert!((site.map.release_volume - 16.0 * 0.5 * 3.0).abs() < 1e-9);
+}
+
 /// Terrain contact: soil thrown at the ground at 100 m/s, without the
 /// stress that the wall images push back with, stays above the terrain
 /// (never more than half a spacing under its surface).
 #[test]
 fn soil_thrown_at_the_terrain_does_not_go_through() {
-    let (mut sim, mut integrator) = thrown("", [0.0, -100.0]);
+    let (mut sim, mut integrator) = thrown(&[], [0.0, -100.0]);
     let mut lowest: f64 = 0.0;
     while sim.time < 0.08 {
         integrator.step(&mut sim).expect("no divergence");
@@ -423,15 +450,18 @@ fn soil_thrown_at_the_terrain_does_not_go_through() {
 /// where on a free-slip terrain it keeps it.
 #[test]
 fn soil_thrown_onto_a_friction_terrain_loses_its_sliding_speed() {
-    let along = |boundary: &str| -> f64 {
+    let along = |boundary: &[&str]| -> f64 {
         let (mut sim, mut integrator) = thrown(boundary, [100.0, -100.0]);
         while sim.time < 0.05 {
             integrator.step(&mut sim).expect("no divergence");
         }
         sim.soil.v.iter().map(|v| v[0]).sum::<f64>() / sim.soil.len() as f64
     };
-    let slip = along("condition = \"free_slip\"");
-    let rough = along("condition = \"friction\"\nfriction = { law = \"coulomb\", mu = 0.5 }");
+    let slip = along(&["boundary.condition=\"free_slip\""]);
+    let rough = along(&[
+        "boundary.condition=\"friction\"",
+        "boundary.friction={ law = \"coulomb\", mu = 0.5 }",
+    ]);
     println!(
         "mean speed along the ground after impact: free slip {slip:.1} m/s, mu 0.5 {rough:.1} m/s"
     );

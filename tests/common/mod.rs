@@ -71,6 +71,27 @@ height = 0.05
 length = 0.05
 "#;
 
+/// A small 2D field case: a layer 4 m long and 2 m thick on flat ground
+/// (a profile from x = 0 to 60 m), of the material of `COLUMN_2D`.
+pub const FIELD_2D: &str = r#"
+name = "field"
+dimension = 2
+[resolution]
+dx = 0.5
+[time]
+end = 0.2
+[material]
+density = 2000.0
+youngs_modulus = 1.0e6
+poisson_ratio = 0.3
+friction_angle = 30.0
+viscosity_alpha = 0.1
+[terrain]
+profile = [[0.0, 0.0], [60.0, 0.0]]
+[release]
+thickness_profile = [[8.0, 2.0], [12.0, 2.0]]
+"#;
+
 /// The shipped Bui et al. 2008 case.
 pub fn bui2008(overrides: &[&str]) -> Case {
     let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
