@@ -1,5 +1,5 @@
 //! The keys of a field case: the terrain (a DEM, or a longitudinal profile
-//! with a cross-section) and the release mass on it. `terrain::site` builds
+//! with a cross-section) and the release mass on it. `scene::field` builds
 //! the particles from them.
 
 use crate::space::Real;
