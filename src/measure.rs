@@ -213,21 +213,30 @@ impl VelocityField {
 /// Reads a headerless `x,z` CSV of measured points.
 pub fn read_points(path: &std::path::Path) -> Result<Vec<(Real, Real)>, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    text.lines()
+    let points = text
+        .lines()
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty())
         .map(|(n, l)| {
             let mut it = l.split(',').map(|v| v.trim().parse::<Real>());
             match (it.next(), it.next()) {
-                (Some(Ok(x)), Some(Ok(z))) => Ok((x, z)),
+                (Some(Ok(x)), Some(Ok(z))) if x.is_finite() && z.is_finite() => Ok((x, z)),
                 _ => Err(format!(
-                    "{}: line {}: expected `x,z` numbers",
+                    "{}: line {}: expected `x,z` finite numbers",
                     path.display(),
                     n + 1
                 )),
             }
         })
-        .collect()
+        .collect::<Result<Vec<_>, String>>()?;
+    if points.len() < 2 {
+        return Err(format!(
+            "{}: {} points, expected at least two `x,z` lines",
+            path.display(),
+            points.len()
+        ));
+    }
+    Ok(points)
 }
 
 /// The headline results of a column collapse, and their errors against the

@@ -6,35 +6,7 @@ use std::path::Path;
 
 mod common;
 use common::COLUMN_2D as GOOD;
-use common::{root, talus};
-
-/// Runs `talus check` on a case written from `text` and returns (success, stderr).
-fn check_text(text: &str, extra: &[&str]) -> (bool, String, String) {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("bad.toml");
-    std::fs::write(&path, text).unwrap();
-    let p = path.to_str().unwrap();
-    let mut args = vec!["check", p];
-    args.extend_from_slice(extra);
-    let out = talus(&args);
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-        p.to_string(),
-    )
-}
-
-/// Asserts a failure whose stderr is one line naming the file and containing `needles`.
-fn assert_rejected(text: &str, extra: &[&str], needles: &[&str]) {
-    let (ok, err, file) = check_text(text, extra);
-    assert!(!ok, "accepted: {needles:?}");
-    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
-    assert!(err.contains(&file), "file not named: {err}");
-    for n in needles {
-        assert!(err.contains(n), "`{n}` missing from: {err}");
-    }
-    assert!(!err.contains("panicked"), "{err}");
-}
+use common::{assert_rejected, check_text, root, talus};
 
 /// Stages are checked in time order, each on the material the earlier ones
 /// left (as the run applies them): a dilatancy angle above the friction

@@ -9,7 +9,7 @@ use crate::boundary::FrictionLaw;
 use crate::boundary::WallCondition;
 use crate::dissipation::Dissipation;
 use crate::kernel::KernelKind;
-use crate::material::{DpFit, MaterialParams, MuI};
+use crate::material::{DpFit, DruckerPrager, MaterialParams, MuI};
 use crate::physics::ArtificialStress;
 use crate::space::{Real, Vector};
 use serde::{Deserialize, Serialize};
@@ -114,6 +114,23 @@ pub struct TimeSettings {
     /// Interval between frames and rows of series.csv, s.
     #[serde(default = "default_output_interval")]
     pub output_interval: Real,
+    /// The most time steps a run may take, estimated at `check` from the
+    /// time step at rest: a case that would take more is refused (raise it
+    /// when that is meant).
+    #[serde(default = "default_max_steps")]
+    pub max_steps: u64,
+    /// The most frames (and rows of series.csv) a run may write,
+    /// `time.end / time.output_interval`: a case that would write more is
+    /// refused (raise it when that is meant).
+    #[serde(default = "default_max_frames")]
+    pub max_frames: u64,
+}
+
+fn default_max_steps() -> u64 {
+    100_000_000
+}
+fn default_max_frames() -> u64 {
+    10_000
 }
 
 fn default_cfl() -> Real {
@@ -478,7 +495,31 @@ impl Case {
             })?;
         case.validate().map_err(err)?;
         case.resolve(dir);
+        case.check_reference().map_err(err)?;
         Ok(case)
+    }
+
+    /// The reference files are readable and hold at least two points, before
+    /// a run that would compare with them only at its end.
+    fn check_reference(&self) -> Result<(), String> {
+        let Some(r) = &self.reference else {
+            return Ok(());
+        };
+        for (key, path) in [("surface", &r.surface), ("failure", &r.failure)] {
+            if let Some(p) = path {
+                crate::measure::read_points(p).map_err(|e| format!("key `reference.{key}`: {e}"))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks a case that did not come from a case file (a checkpoint's)
+    /// as a case file is checked; `file` names where it came from.
+    pub fn revalidate(&self, file: &str) -> Result<(), CaseError> {
+        self.validate().map_err(|message| CaseError {
+            file: file.to_string(),
+            message,
+        })
     }
 
     /// Fills every default that depends on other keys, so that the summary
@@ -588,6 +629,21 @@ impl Case {
         .into_iter()
         .map(|(k, v, r)| (k.to_string(), v, r))
         .collect();
+        checks.push((
+            "checkpoint.interval".into(),
+            self.checkpoint.interval,
+            Range::Positive,
+        ));
+        if let Some(k0) = self.initial_stress.k0 {
+            checks.push(("initial_stress.k0".into(), k0, Range::NonNegative));
+        }
+        if let Some(layers) = self.boundary.layers {
+            checks.push((
+                "boundary.layers".into(),
+                layers as Real,
+                Range::Closed(1.0, 20.0),
+            ));
+        }
         checks.extend(material_checks("material", &self.material));
         let staged = self.staged_materials();
         for (k, s) in self.stages.iter().enumerate() {
@@ -643,6 +699,7 @@ impl Case {
             range.check(&key, value)?;
         }
         self.check_friction()?;
+        self.check_counts()?;
         let fit = self
             .numerics
             .dp_fit
@@ -794,6 +851,44 @@ impl Case {
             if given {
                 return Err(format!(
                     "key `{key}`: only for a tank case (a field case reports hazard maps)"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The step and frame counts stay within `time.max_steps` and
+    /// `time.max_frames`: the step from the time step at rest of every
+    /// material (`dt = C h/c_s`, and the viscous `0.125 h^2/nu`), before a
+    /// run is started on a case that could never finish.
+    fn check_counts(&self) -> Result<(), String> {
+        let t = &self.time;
+        let frames = t.end / t.output_interval;
+        if !(frames <= t.max_frames as Real) {
+            return Err(format!(
+                "key `time.output_interval` = {}: gives {frames:.3e} frames to time.end = {}, \
+                 more than time.max_frames = {} (raise it if that is meant)",
+                t.output_interval, t.end, t.max_frames
+            ));
+        }
+        let h = self.resolution.h_over_dx * self.resolution.dx;
+        let fit = self
+            .numerics
+            .dp_fit
+            .unwrap_or(DpFit::default_for(self.dimension));
+        let staged = self.staged_materials().into_iter();
+        for (prefix, m) in std::iter::once(("material".to_string(), self.material.clone())).chain(staged) {
+            let c = DruckerPrager::new(&m, fit).sound_speed;
+            let viscous = 0.125 * h * h / m.kinematic_viscosity.unwrap_or(0.0);
+            let dt = (t.cfl * h / c).min(viscous);
+            let steps = t.end / dt;
+            if !(steps <= t.max_steps as Real) {
+                return Err(format!(
+                    "key `time.max_steps` = {}: the case needs about {steps:.3e} steps of {dt:.3e} s \
+                     to time.end = {} (sound speed {c:.3e} m/s of `{prefix}` at h = {h:.3e} m); \
+                     check {prefix}.youngs_modulus, {prefix}.density and resolution.dx, \
+                     or raise time.max_steps if that is meant",
+                    t.max_steps, t.end
                 ));
             }
         }

@@ -218,5 +218,24 @@ fn increasing(key: &str, points: &[[Real; 2]]) -> Result<(), String> {
     if points.iter().flatten().any(|v| !v.is_finite()) {
         return Err(format!("key `{key}`: expected finite numbers"));
     }
+    if let Some(p) = points
+        .iter()
+        .find(|p| p[0].abs() > MAX_COORDINATE || p[1].abs() > MAX_HEIGHT)
+    {
+        return Err(format!(
+            "key `{key}`: point [{}, {}]: expected positions within +-{MAX_COORDINATE:e} m \
+             and heights within +-{MAX_HEIGHT:e} m",
+            p[0], p[1]
+        ));
+    }
     Ok(())
 }
+
+/// The largest terrain height, release thickness or depth a case may give,
+/// m: beyond it the lattice of spacing dx cannot be resolved in f64 (a height
+/// of 9e18 m made the terrain layer loop without end).
+pub const MAX_HEIGHT: Real = 1.0e5;
+
+/// The largest map coordinate a case may give, m (UTM and state-plane
+/// coordinates are below 1e7 m).
+pub const MAX_COORDINATE: Real = 1.0e9;

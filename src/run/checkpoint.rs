@@ -1,8 +1,11 @@
 //! Checkpoints: everything a run needs to continue bit-identically (the
 //! resolved case, how many of its stages have been applied, the soil state,
 //! the clock, the report so far and the output bookkeeping), as
-//! `checkpoint.bin` in the run folder: the magic `TALUSCK5`, one byte for the dimension, then the state encoded
-//! by postcard (serde). Written atomically.
+//! `checkpoint.bin` in the run folder: the magic `TALUSCK5` (the format's
+//! version), one byte for the dimension, the CRC-32 of the payload (4 bytes,
+//! little-endian), then the payload, the state encoded by postcard (serde).
+//! Written atomically; read only when the checksum matches, so a damaged
+//! file is refused rather than resumed into different results.
 
 use crate::case::Case;
 use crate::files::atomic_write;
@@ -43,6 +46,7 @@ impl<const D: usize> Checkpoint<D> {
         atomic_write(&dir.join(FILE), |w| {
             w.write_all(MAGIC)?;
             w.write_all(&[D as u8])?;
+            w.write_all(&crc32fast::hash(&bytes).to_le_bytes())?;
             w.write_all(&bytes)
         })
     }
@@ -69,12 +73,31 @@ mod json {
     }
 }
 
-/// Reads a checkpoint file: its dimension and its encoded payload.
+/// Reads a checkpoint file: its dimension and its encoded payload, the
+/// checksum verified.
 pub fn read(dir: &Path) -> Result<(usize, Vec<u8>), String> {
     let path = dir.join(FILE);
     let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    if bytes.len() < 9 || &bytes[..8] != MAGIC || !matches!(bytes[8], 2 | 3) {
+    if bytes.len() < 13 || &bytes[..5] != b"TALUS" || !matches!(bytes[8], 2 | 3) {
         return Err(format!("{}: not a talus checkpoint", path.display()));
     }
-    Ok((bytes[8] as usize, bytes[9..].to_vec()))
+    if &bytes[..8] != MAGIC {
+        return Err(format!(
+            "{}: a checkpoint of another version of talus (format {}, expected {}); \
+             run the case again",
+            path.display(),
+            String::from_utf8_lossy(&bytes[5..8]),
+            String::from_utf8_lossy(&MAGIC[5..])
+        ));
+    }
+    let stored = u32::from_le_bytes(bytes[9..13].try_into().expect("4 bytes"));
+    let payload = bytes[13..].to_vec();
+    if crc32fast::hash(&payload) != stored {
+        return Err(format!(
+            "{}: damaged (its checksum does not match its contents): it was changed or \
+             truncated after it was written; run the case again",
+            path.display()
+        ));
+    }
+    Ok((bytes[8] as usize, payload))
 }

@@ -95,6 +95,8 @@ impl<'a, const D: usize> Runner<'a, D> {
     }
 
     fn resume(c: Checkpoint<D>, opts: &'a RunOptions) -> anyhow::Result<Self> {
+        let file = opts.out.join(checkpoint::FILE);
+        c.case.revalidate(&format!("{} (its case)", file.display()))?;
         let scene = Scene::build(&c.case).map_err(anyhow::Error::msg)?;
         let mut sim = Simulation::restore(c.case, scene, c.soil, c.time, c.steps, c.stages_applied)
             .map_err(anyhow::Error::msg)?;

@@ -69,6 +69,13 @@ pub fn build<const D: usize>(
             u32::MAX
         ));
     }
+    let particles = soil_estimate(&bed, &lo, &hi, dx);
+    if particles > u32::MAX as Real {
+        return Err(format!(
+            "key `resolution.dx` = {dx}: the release gives about {particles:.2e} soil particles, expected at most {} (u32 indices)",
+            u32::MAX
+        ));
+    }
     let (soil, release_volume, source_top) = fill(case, &bed, &lo, &hi);
     let walls = below(
         &bed,
@@ -178,6 +185,18 @@ fn fill<const D: usize>(
         }
     });
     (soil, volume, top_point)
+}
+
+/// About how many soil particles `fill` makes (each plan column's
+/// thickness over dx, rounded up), counted before anything is allocated.
+fn soil_estimate<const D: usize>(bed: &Bed<D>, lo: &Vector<D>, hi: &Vector<D>, dx: Real) -> Real {
+    let mut count = 0.0;
+    plan_lattice(lo, hi, dx, |plan| {
+        if let Some((_, t)) = bed.release_at(&plan) {
+            count += (t.max(0.0) / dx).ceil();
+        }
+    });
+    count
 }
 
 /// The hazard maps' grid with the bed height in each cell: the DEM's own

@@ -8,7 +8,7 @@
 
 use super::field::{Bilinear, Cells, Field, Table, interpolate};
 use super::raster::Raster;
-use crate::case::site::{Release, Terrain};
+use crate::case::site::{MAX_HEIGHT, Release, Terrain};
 use crate::space::{Real, Vector};
 use std::path::Path;
 
@@ -139,8 +139,18 @@ struct Mass<const D: usize> {
     cut_out: bool,
 }
 
+/// Reads the raster of `key`; heights, thicknesses and depths (every raster
+/// but a polygon's marks) must lie within `MAX_HEIGHT` of zero.
 fn read(path: &Path, key: &str) -> Result<Raster, String> {
-    Raster::read(path).map_err(|e| format!("key `{key}`: {e}"))
+    let raster = Raster::read(path).map_err(|e| format!("key `{key}`: {e}"))?;
+    let outside = raster.values.iter().find(|v| v.abs() > MAX_HEIGHT);
+    if let (Some(v), false) = (outside, key == "release.polygon") {
+        return Err(format!(
+            "key `{key}`: {}: a value of {v} m, expected heights within +-{MAX_HEIGHT:e} m",
+            path.display()
+        ));
+    }
+    Ok(raster)
 }
 
 /// Refuses a release raster with mass (a value other than 0) where the

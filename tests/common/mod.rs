@@ -23,6 +23,34 @@ pub fn talus(args: &[&str]) -> Output {
         .expect("talus runs")
 }
 
+/// Runs `talus check` on a case written from `text` and returns (success, stderr).
+pub fn check_text(text: &str, extra: &[&str]) -> (bool, String, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.toml");
+    std::fs::write(&path, text).unwrap();
+    let p = path.to_str().unwrap();
+    let mut args = vec!["check", p];
+    args.extend_from_slice(extra);
+    let out = talus(&args);
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+        p.to_string(),
+    )
+}
+
+/// Asserts a failure whose stderr is one line naming the file and containing `needles`.
+pub fn assert_rejected(text: &str, extra: &[&str], needles: &[&str]) {
+    let (ok, err, file) = check_text(text, extra);
+    assert!(!ok, "accepted: {needles:?}");
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    assert!(err.contains(&file), "file not named: {err}");
+    for n in needles {
+        assert!(err.contains(n), "`{n}` missing from: {err}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+}
+
 /// The simulation of a case at t = 0 (its scene built).
 pub fn simulation<const D: usize>(case: Case) -> Simulation<D> {
     let scene = Scene::build(&case).unwrap_or_else(|e| panic!("{e}"));

@@ -49,6 +49,9 @@ pub fn read(path: &Path) -> Result<Raster, RasterError> {
     let (ncols, nrows) = tiff
         .dimensions()
         .map_err(|e| fail(format!("no image size ({e})")))?;
+    // Compression lets a short file hold many cells: only the stated limit
+    // bounds them (the tiff crate also limits its decoding buffer).
+    super::cells(ncols as usize, nrows as usize, usize::MAX).map_err(fail)?;
     if tiff
         .find_tag(Tag::ModelTransformationTag)
         .ok()

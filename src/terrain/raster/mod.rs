@@ -188,6 +188,30 @@ const KEYS: [(&str, bool); 6] = [
     ("nodata_value", false),
 ];
 
+/// The most cells a raster may have: 2^28 (2 GiB of values), a DEM of
+/// 16,384 x 16,384 cells; a larger one is refused before anything is
+/// allocated.
+pub const MAX_CELLS: usize = 1 << 28;
+
+/// The cell count `ncols x nrows`, refused when it exceeds `MAX_CELLS` or
+/// the `available` values the file can hold (its size bounds them: a value
+/// takes at least a digit and a separator in text, or a byte in a binary
+/// file), before anything is allocated.
+pub(crate) fn cells(ncols: usize, nrows: usize, available: usize) -> Result<usize, String> {
+    let n = ncols.checked_mul(nrows).filter(|&n| n <= MAX_CELLS).ok_or_else(|| {
+        format!(
+            "ncols x nrows = {ncols} x {nrows} is more than the {MAX_CELLS} cells a raster may have"
+        )
+    })?;
+    if n > available {
+        return Err(format!(
+            "ncols x nrows = {ncols} x {nrows} = {n} cells, but the file is too short to hold \
+             more than {available} values (a truncated or mismatched file)"
+        ));
+    }
+    Ok(n)
+}
+
 /// Parses the text of an ESRI ASCII grid; the error says what is wrong.
 fn parse_ascii(text: &str) -> Result<Raster, String> {
     let mut tokens = text.split_whitespace().peekable();
@@ -245,6 +269,7 @@ fn parse_ascii(text: &str) -> Result<Raster, String> {
         }
     };
     let (ncols, nrows) = (count(0, "ncols")?, count(1, "nrows")?);
+    let expected = cells(ncols, nrows, text.len() / 2 + 1)?;
     let cell = header[4].expect("checked");
     if !(cell > 0.0 && cell.is_finite()) {
         return Err(format!("`cellsize` is {cell}; expected a positive number"));
@@ -252,8 +277,12 @@ fn parse_ascii(text: &str) -> Result<Raster, String> {
     let half = |c: bool| if c { 0.5 * cell } else { 0.0 };
     let x0 = header[2].expect("checked") - half(centred[0]);
     let y0 = header[3].expect("checked") - half(centred[1]);
+    if !(x0.is_finite() && y0.is_finite()) {
+        return Err(format!(
+            "the lower-left corner is ({x0}, {y0}); expected finite coordinates"
+        ));
+    }
     let nodata = header[5].unwrap_or(-9999.0);
-    let expected = ncols * nrows;
     let mut values = Vec::with_capacity(expected);
     for token in tokens {
         let v: Real = token.parse().map_err(|_| {
@@ -412,6 +441,24 @@ mod tests {
                 "every cell is no data",
             ),
             ("ncols\n", "header key `ncols` has no number after it"),
+            // Sizes are refused before anything is allocated (they panicked
+            // on a capacity overflow, or aborted the process, before).
+            (
+                "ncols 1e19\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1",
+                "more than the 268435456 cells a raster may have",
+            ),
+            (
+                "ncols 100000\nnrows 100000\nxllcorner 0\nyllcorner 0\ncellsize 1\n1",
+                "more than the 268435456 cells",
+            ),
+            (
+                "ncols 10000\nnrows 10000\nxllcorner 0\nyllcorner 0\ncellsize 1\n1",
+                "too short to hold more than",
+            ),
+            (
+                "ncols 1\nnrows 1\nxllcorner nan\nyllcorner 0\ncellsize 1\n1",
+                "expected finite coordinates",
+            ),
         ];
         for (text, expected) in cases {
             let e = parse_ascii(text).unwrap_err();
