@@ -96,18 +96,47 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => e.exit(), // --help, --version
+        Err(e) => {
+            // One line, as every other error: clap's first, and where to look.
+            let text = e.render().to_string();
+            let first = text.lines().next().unwrap_or("bad arguments");
+            eprintln!(
+                "{} (see talus --help)",
+                one_line(first.trim_end_matches('.'))
+            );
+            return ExitCode::from(2);
+        }
+    };
     match execute(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            let msg = format!("{e:#}");
-            eprintln!(
-                "error: {}",
-                msg.split_whitespace().collect::<Vec<_>>().join(" ")
-            );
+            eprintln!("error: {}", one_line(&format!("{e:#}")));
             ExitCode::FAILURE
         }
     }
+}
+
+/// An error message on one line, every word longer than `LONGEST` bytes
+/// cut (a 4 kB token or a 300-digit number is echoed by its start and its length).
+fn one_line(message: &str) -> String {
+    const LONGEST: usize = 60;
+    message
+        .split_whitespace()
+        .map(|word| {
+            if word.len() <= LONGEST {
+                return word.to_string();
+            }
+            let cut = (0..=32)
+                .rev()
+                .find(|&k| word.is_char_boundary(k))
+                .unwrap_or(0);
+            format!("{}...({} bytes)", &word[..cut], word.len())
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn threads(n: Option<usize>) -> anyhow::Result<()> {

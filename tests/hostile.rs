@@ -20,7 +20,10 @@ fn absurd_terrain_heights_are_refused() {
     );
     assert_rejected(
         FIELD_2D,
-        &["--set", "release.thickness_profile=[[8.0, 1e300], [12.0, 2.0]]"],
+        &[
+            "--set",
+            "release.thickness_profile=[[8.0, 1e300], [12.0, 2.0]]",
+        ],
         &["release.thickness_profile", "heights within"],
     );
 }
@@ -147,7 +150,138 @@ fn check_refuses_what_run_cannot_do() {
     // The limits are overrides, not walls: raised, the same case passes.
     let (ok, err, _) = common::check_text(
         GOOD,
-        &["--set", "time.output_interval=1e-4", "--set", "time.max_frames=1000"],
+        &[
+            "--set",
+            "time.output_interval=1e-4",
+            "--set",
+            "time.max_frames=1000",
+        ],
     );
     assert!(ok, "{err}");
+}
+
+/// A case name is one folder name: `out/<name>` never escapes `out/` nor
+/// is `out/` itself.
+#[test]
+fn case_names_are_single_folder_names() {
+    use common::COLUMN_2D as GOOD;
+    for name in ["../../escape", "", "a/b", ".."] {
+        let set = format!("name={name:?}");
+        assert_rejected(
+            GOOD,
+            &["--set", &set],
+            &["key `name`", "single folder name"],
+        );
+    }
+}
+
+/// Command-line errors are one line, and long values are cut.
+#[test]
+fn argument_errors_are_one_line_and_cut_long_values() {
+    let o = talus(&["run", "cases/bui2008.toml", "--threads", "-1"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.starts_with("error:"), "{err}");
+    let long = format!("name=\"{}\"", "x".repeat(4096));
+    let o = talus(&["check", "cases/bui2008.toml", "--set", &long]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.len() < 400, "a {} byte line: {err}", err.len());
+    assert!(
+        err.contains("key `name`") && err.contains("bytes)"),
+        "{err}"
+    );
+}
+
+/// A second run into a folder a run is writing is refused (two runs
+/// interleaved their files before), and the first is not disturbed.
+#[test]
+fn a_run_folder_is_taken_by_one_run_at_a_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let args = |out: &std::path::Path| {
+        vec![
+            "run".to_string(),
+            "cases/bui2008.toml".into(),
+            "--quiet".into(),
+            "--out".into(),
+            out.to_str().unwrap().into(),
+            "--set".into(),
+            "resolution.dx=0.005".into(),
+        ]
+    };
+    let mut first = std::process::Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args(args(&out))
+        .current_dir(common::root())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while !out.join("series.csv").exists() && started.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let second = std::process::Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args(args(&out))
+        .current_dir(common::root())
+        .output()
+        .unwrap();
+    let still_running = first.try_wait().unwrap().is_none();
+    first.kill().unwrap();
+    first.wait().unwrap();
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert!(
+        still_running,
+        "the first run ended before the second started"
+    );
+    assert!(!second.status.success(), "the second run was let in");
+    assert!(err.contains("another talus run"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+}
+
+/// An output that cannot be written stops the run with status `failed`,
+/// the file named, no temporary left behind (here `series.csv` is blocked
+/// by a folder where its temporary goes, as a full disk would refuse it).
+#[test]
+fn a_failed_write_names_the_file_and_ends_the_run_as_failed() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    std::fs::create_dir_all(out.join("series.csv.tmp")).unwrap();
+    let o = talus(&[
+        "run",
+        "cases/bui2008.toml",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "resolution.dx=0.01",
+        "--set",
+        "time.end=0.01",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success(),
+        "a run with an unwritable series.csv succeeded"
+    );
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("series.csv") && err.contains("failed"),
+        "{err}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "failed");
+    assert!(
+        summary["diagnosis"]
+            .as_str()
+            .unwrap()
+            .contains("series.csv")
+    );
+    assert!(out.join("checkpoint.bin").exists(), "no checkpoint kept");
+    let stray: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .chain(std::fs::read_dir(out.join("frames")).unwrap())
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".tmp") && n != "series.csv.tmp")
+        .collect();
+    assert!(stray.is_empty(), "temporaries left: {stray:?}");
 }

@@ -507,7 +507,8 @@ impl Case {
         };
         for (key, path) in [("surface", &r.surface), ("failure", &r.failure)] {
             if let Some(p) = path {
-                crate::measure::read_points(p).map_err(|e| format!("key `reference.{key}`: {e}"))?;
+                crate::measure::read_points(p)
+                    .map_err(|e| format!("key `reference.{key}`: {e}"))?;
             }
         }
         Ok(())
@@ -679,6 +680,7 @@ impl Case {
                 Range::Positive,
             ));
         }
+        check_name(&self.name)?;
         if !matches!(self.dimension, 2 | 3) {
             return Err(format!(
                 "key `dimension` = {}: expected 2 or 3",
@@ -864,7 +866,7 @@ impl Case {
     fn check_counts(&self) -> Result<(), String> {
         let t = &self.time;
         let frames = t.end / t.output_interval;
-        if !(frames <= t.max_frames as Real) {
+        if frames.is_nan() || frames > t.max_frames as Real {
             return Err(format!(
                 "key `time.output_interval` = {}: gives {frames:.3e} frames to time.end = {}, \
                  more than time.max_frames = {} (raise it if that is meant)",
@@ -877,12 +879,14 @@ impl Case {
             .dp_fit
             .unwrap_or(DpFit::default_for(self.dimension));
         let staged = self.staged_materials().into_iter();
-        for (prefix, m) in std::iter::once(("material".to_string(), self.material.clone())).chain(staged) {
+        for (prefix, m) in
+            std::iter::once(("material".to_string(), self.material.clone())).chain(staged)
+        {
             let c = DruckerPrager::new(&m, fit).sound_speed;
             let viscous = 0.125 * h * h / m.kinematic_viscosity.unwrap_or(0.0);
             let dt = (t.cfl * h / c).min(viscous);
             let steps = t.end / dt;
-            if !(steps <= t.max_steps as Real) {
+            if steps.is_nan() || steps > t.max_steps as Real {
                 return Err(format!(
                     "key `time.max_steps` = {}: the case needs about {steps:.3e} steps of {dt:.3e} s \
                      to time.end = {} (sound speed {c:.3e} m/s of `{prefix}` at h = {h:.3e} m); \
@@ -911,6 +915,24 @@ impl Case {
                 .into()),
             _ => Ok(()),
         }
+    }
+}
+
+/// A case name is one folder name (the default output folder is
+/// `out/<name>/`): not empty, no path separator, not `.` or `..`.
+fn check_name(name: &str) -> Result<(), String> {
+    let single = !name.is_empty()
+        && name.len() <= 200
+        && !name.contains(['/', '\\', '\0'])
+        && name != "."
+        && name != "..";
+    if single {
+        Ok(())
+    } else {
+        Err(format!(
+            "key `name` = {name:?}: expected a single folder name (not empty, no `/` or `\\`, \
+             not `.` or `..`, at most 200 bytes)"
+        ))
     }
 }
 

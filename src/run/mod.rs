@@ -6,6 +6,7 @@ pub mod checkpoint;
 pub mod summary;
 
 use crate::case::{Case, FrameFormat};
+use crate::files::lock_folder;
 use crate::integrator::Integrator;
 use crate::output::csv::{SeriesRow, write_particles, write_series};
 use crate::output::{rows, vtk};
@@ -59,6 +60,8 @@ pub fn resume(opts: &RunOptions) -> anyhow::Result<Summary> {
 }
 
 struct Runner<'a, const D: usize> {
+    /// The run folder's lock, held for the run.
+    _lock: std::fs::File,
     sim: Simulation<D>,
     integrator: Integrator<D>,
     report: Report,
@@ -79,7 +82,8 @@ impl<'a, const D: usize> Runner<'a, D> {
         let sim = Simulation::new(case, scene);
         std::fs::create_dir_all(opts.out.join("frames"))
             .with_context(|| format!("cannot create {}", opts.out.display()))?;
-        let mut runner = Self {
+        Ok(Self {
+            _lock: lock_folder(&opts.out).map_err(anyhow::Error::msg)?,
             next_output,
             integrator: Integrator::new(&sim),
             report: Report::new(&sim),
@@ -88,21 +92,20 @@ impl<'a, const D: usize> Runner<'a, D> {
             frames: Vec::new(),
             series: Vec::new(),
             wall_before: 0.0,
-        };
-        runner.report.update(&runner.sim);
-        runner.output("frame_0000")?;
-        Ok(runner)
+        })
     }
 
     fn resume(c: Checkpoint<D>, opts: &'a RunOptions) -> anyhow::Result<Self> {
         let file = opts.out.join(checkpoint::FILE);
-        c.case.revalidate(&format!("{} (its case)", file.display()))?;
+        c.case
+            .revalidate(&format!("{} (its case)", file.display()))?;
         let scene = Scene::build(&c.case).map_err(anyhow::Error::msg)?;
         let mut sim = Simulation::restore(c.case, scene, c.soil, c.time, c.steps, c.stages_applied)
             .map_err(anyhow::Error::msg)?;
         sim.dt = c.dt;
         sim.lost_volume = c.lost_volume;
         Ok(Self {
+            _lock: lock_folder(&opts.out).map_err(anyhow::Error::msg)?,
             integrator: Integrator::new(&sim),
             sim,
             report: c.report,
@@ -138,9 +141,38 @@ impl<'a, const D: usize> Runner<'a, D> {
         .context("writing the checkpoint")
     }
 
+    /// Runs to the end (or a divergence, an interruption, a failed write),
+    /// then writes the checkpoint and the summary. A write that fails stops
+    /// the run with status `failed`, its diagnosis naming the file; the
+    /// last checkpoint that could be written is kept.
     fn run(mut self) -> anyhow::Result<Summary> {
         let start = Instant::now();
-        let wall = |start: &Instant, before: Real| before + start.elapsed().as_secs_f64();
+        let (status, diagnosis) = match self.time_loop(&start) {
+            Ok(ended) => ended,
+            Err(e) => (Status::Failed, Some(format!("{e:#}"))),
+        };
+        let wall = self.wall_before + start.elapsed().as_secs_f64();
+        let saved = self.checkpoint(wall);
+        if status != Status::Failed {
+            saved?;
+        }
+        let summary = self.finish(status, diagnosis.clone(), wall);
+        match (summary, status) {
+            (Err(e), Status::Failed) => Err(anyhow::anyhow!(
+                "{}; summary.json could not be written either: {e:#}",
+                diagnosis.unwrap_or_default()
+            )),
+            (summary, _) => summary,
+        }
+    }
+
+    /// The time loop: steps, reports, frames, series and periodic
+    /// checkpoints, until the end time, a divergence or an interruption.
+    fn time_loop(&mut self, start: &Instant) -> anyhow::Result<(Status, Option<String>)> {
+        if self.sim.steps == 0 && self.frames.is_empty() && self.series.is_empty() {
+            self.report.update(&self.sim);
+            self.output("frame_0000")?;
+        }
         let case = self.sim.case();
         let end = case.time.end;
         let interval = case.time.output_interval;
@@ -148,22 +180,19 @@ impl<'a, const D: usize> Runner<'a, D> {
         let stops = case.output_stops();
         let mut last_checkpoint = Instant::now();
         let bar = progress_bar(end, self.opts.quiet);
-        let mut status = Status::Completed;
-        let mut diagnosis = None;
         while self.sim.time < end * (1.0 - 1e-12) {
             if INTERRUPTED.load(Ordering::Relaxed) {
-                status = Status::Interrupted;
-                break;
+                bar.finish_and_clear();
+                return Ok((Status::Interrupted, None));
             }
             let stop = stops.iter().copied().find(|&s| s > self.sim.time);
             let stepped = self
                 .integrator
                 .step_until(&mut self.sim, stop.unwrap_or(end).min(end));
             if let Err(d) = stepped {
-                status = Status::Diverged;
-                diagnosis = Some(d.0);
+                bar.finish_and_clear();
                 self.output("last_good")?;
-                break;
+                return Ok((Status::Diverged, Some(d.0)));
             }
             self.report.update(&self.sim);
             let t = self.sim.time;
@@ -176,16 +205,14 @@ impl<'a, const D: usize> Runner<'a, D> {
                 self.next_output += interval;
             }
             if last_checkpoint.elapsed().as_secs_f64() >= every {
-                self.checkpoint(wall(&start, self.wall_before))?;
+                self.checkpoint(self.wall_before + start.elapsed().as_secs_f64())?;
                 last_checkpoint = Instant::now();
             }
             bar.set_position((t * 1e3) as u64);
             bar.set_message(format!("step {}, dt {:.2e} s", self.sim.steps, self.sim.dt));
         }
         bar.finish_and_clear();
-        let wall = wall(&start, self.wall_before);
-        self.checkpoint(wall)?;
-        self.finish(status, diagnosis, wall)
+        Ok((Status::Completed, None))
     }
 
     /// A frame and a row of the series at the current time.

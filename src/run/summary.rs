@@ -16,6 +16,9 @@ pub enum Status {
     Completed,
     Diverged,
     Interrupted,
+    /// An output could not be written (a full disk, a folder taken away):
+    /// the diagnosis names the file; the last checkpoint is kept.
+    Failed,
 }
 
 impl std::fmt::Display for Status {
@@ -24,6 +27,7 @@ impl std::fmt::Display for Status {
             Status::Completed => "completed",
             Status::Diverged => "diverged",
             Status::Interrupted => "interrupted",
+            Status::Failed => "failed",
         })
     }
 }
