@@ -143,6 +143,40 @@ fn permute<T: Copy>(v: &mut [T], order: &[u32], seen: &mut Vec<bool>) {
     }
 }
 
+/// About how many bytes a particle takes in a run (a soil particle in 3D:
+/// its state and the integrator's copy, its rates and pair-sum buffers, its
+/// share of the cell lists; `talus check` prints the estimate of a case).
+pub const BYTES_PER_PARTICLE: Real = 600.0;
+
+/// Refuses `count` particles of a kind (`what`) beyond the u32 indices of
+/// the neighbour search or beyond this machine's memory, before any is made.
+pub fn check_count(count: Real, what: &str) -> Result<(), String> {
+    if count > u32::MAX as Real {
+        return Err(format!(
+            "gives about {count:.2e} {what}, expected at most {} (u32 indices)",
+            u32::MAX
+        ));
+    }
+    let needed = count * BYTES_PER_PARTICLE;
+    match memory_bytes() {
+        Some(total) if needed > total => Err(format!(
+            "gives about {count:.2e} {what}, which need about {:.1} GiB, more than the {:.1} GiB \
+             of memory of this machine",
+            needed / 1073741824.0,
+            total / 1073741824.0
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// The machine's physical memory (Linux `MemTotal`), None where unknown.
+fn memory_bytes() -> Option<Real> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kib: Real = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

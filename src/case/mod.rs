@@ -10,6 +10,7 @@ use crate::boundary::WallCondition;
 use crate::dissipation::Dissipation;
 use crate::kernel::KernelKind;
 use crate::material::{DpFit, DruckerPrager, MaterialParams, MuI};
+use crate::particles::check_count;
 use crate::physics::ArtificialStress;
 use crate::space::{Real, Vector};
 use serde::{Deserialize, Serialize};
@@ -806,8 +807,8 @@ impl Case {
                 self.resolution.dx
             ));
         }
-        // Particles are indexed by u32 in the neighbour search: bound the
-        // lattice of the tank with its boundary layers (an over-estimate).
+        // Bound the lattice of the tank with its boundary layers (an
+        // over-estimate) by the u32 indices and the memory.
         let dx = self.resolution.dx;
         let pad = 2.0 * (2.0 * self.resolution.h_over_dx).ceil() * dx;
         let w = domain.width.or(column.width).unwrap_or(dx);
@@ -816,13 +817,7 @@ impl Case {
         if self.dimension == 3 {
             cells *= (w + pad) / dx;
         }
-        if cells > u32::MAX as Real {
-            return Err(format!(
-                "key `resolution.dx` = {dx}: gives about {cells:.2e} particles, expected at most {} (u32 indices)",
-                u32::MAX
-            ));
-        }
-        Ok(())
+        check_count(cells, "particles").map_err(|e| format!("key `resolution.dx` = {dx}: {e}"))
     }
 
     /// The field case's checks (the files are read when the site is built).

@@ -23,7 +23,7 @@ use super::layer::{below, plan_lattice};
 use super::{Scene, initial_stress};
 use crate::case::Case;
 use crate::case::site::{Release, Terrain};
-use crate::particles::Soil;
+use crate::particles::{Soil, check_count};
 use crate::space::{Real, Vector};
 use crate::terrain::bed::Bed;
 use crate::terrain::field::Field;
@@ -62,20 +62,9 @@ pub fn build<const D: usize>(
     let (lo, hi) = bed.plan_box();
     let layers = case.boundary.layers.expect("resolved");
     let plan_points: Real = (0..D - 1).map(|a| ((hi[a] - lo[a]) / dx).floor()).product();
-    let estimate = plan_points * (layers as Real + 1.0);
-    if estimate > u32::MAX as Real {
-        return Err(format!(
-            "key `resolution.dx` = {dx}: gives about {estimate:.2e} terrain particles, expected at most {} (u32 indices)",
-            u32::MAX
-        ));
-    }
-    let particles = soil_estimate(&bed, &lo, &hi, dx);
-    if particles > u32::MAX as Real {
-        return Err(format!(
-            "key `resolution.dx` = {dx}: the release gives about {particles:.2e} soil particles, expected at most {} (u32 indices)",
-            u32::MAX
-        ));
-    }
+    let at_dx = |e: String| format!("key `resolution.dx` = {dx}: {e}");
+    check_count(plan_points * (layers as Real + 1.0), "terrain particles").map_err(at_dx)?;
+    check_count(soil_estimate(&bed, &lo, &hi, dx), "soil particles").map_err(at_dx)?;
     let (soil, release_volume, source_top) = fill(case, &bed, &lo, &hi);
     let walls = below(
         &bed,

@@ -213,7 +213,7 @@ pub(crate) fn cells(ncols: usize, nrows: usize, available: usize) -> Result<usiz
 }
 
 /// Parses the text of an ESRI ASCII grid; the error says what is wrong.
-fn parse_ascii(text: &str) -> Result<Raster, String> {
+pub fn parse_ascii(text: &str) -> Result<Raster, String> {
     let mut tokens = text.split_whitespace().peekable();
     let mut header: [Option<Real>; 6] = [None; 6];
     let mut centred = [false; 2];
