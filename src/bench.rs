@@ -107,6 +107,7 @@ dimension = 3
 dx = {dx}
 [time]
 end = 1000.0
+output_interval = 1000.0
 [material]
 {material}
 [column]

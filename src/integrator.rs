@@ -319,6 +319,12 @@ impl<const D: usize> Integrator<D> {
                 "it went through or over a wall: check domain.length, domain.height \
                  and material.youngs_modulus, or lower time.cfl",
             )
+        } else if sim.steps == 0 {
+            (
+                "has a non-finite or non-positive state",
+                "in the first step, from the case's values: check its initial_stress and \
+                 material keys (a value that is finite but absurd)",
+            )
         } else {
             (
                 "has a non-finite or non-positive state",

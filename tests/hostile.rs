@@ -289,3 +289,60 @@ fn a_failed_write_names_the_file_and_ends_the_run_as_failed() {
         .collect();
     assert!(stray.is_empty(), "temporaries left: {stray:?}");
 }
+
+/// A DEM with no-data cells under the release is named as the problem
+/// (the error blamed the release raster before).
+#[test]
+fn a_dem_with_holes_under_the_release_names_the_dem() {
+    let dir = tempfile::tempdir().unwrap();
+    let grid = |values: &dyn Fn(usize, usize) -> f64| {
+        let mut text =
+            "ncols 10\nnrows 10\nxllcorner 0\nyllcorner 0\ncellsize 10\nNODATA_value -9999\n"
+                .to_string();
+        for row in 0..10 {
+            let line: Vec<String> = (0..10).map(|col| values(row, col).to_string()).collect();
+            text += &(line.join(" ") + "\n");
+        }
+        text
+    };
+    let centre = |row: usize, col: usize| (3..7).contains(&row) && (3..7).contains(&col);
+    let dem = dir.path().join("dem.asc");
+    let thickness = dir.path().join("thickness.asc");
+    std::fs::write(
+        &dem,
+        grid(&|r, c| if r == 5 && c == 5 { -9999.0 } else { 100.0 }),
+    )
+    .unwrap();
+    std::fs::write(
+        &thickness,
+        grid(&|r, c| if centre(r, c) { 5.0 } else { 0.0 }),
+    )
+    .unwrap();
+    let text = format!(
+        r#"
+name = "holes"
+dimension = 3
+[resolution]
+dx = 5.0
+[time]
+end = 1.0
+[material]
+density = 2000.0
+youngs_modulus = 1.0e7
+poisson_ratio = 0.3
+friction_angle = 30.0
+viscosity_alpha = 0.1
+[terrain]
+dem = "{}"
+[release]
+thickness = "{}"
+"#,
+        dem.display(),
+        thickness.display()
+    );
+    assert_rejected(
+        &text,
+        &[],
+        &["terrain.dem", "no-data cells under the release"],
+    );
+}

@@ -10,7 +10,7 @@ use crate::files::lock_folder;
 use crate::integrator::Integrator;
 use crate::output::csv::{SeriesRow, write_particles, write_series};
 use crate::output::{rows, vtk};
-use crate::report::Report;
+use crate::report::{Report, Results};
 use crate::scene::Scene;
 use crate::simulation::Simulation;
 use crate::space::{InDimension, Real, dispatch};
@@ -256,11 +256,19 @@ impl<'a, const D: usize> Runner<'a, D> {
         wall: Real,
     ) -> anyhow::Result<Summary> {
         let sim = &self.sim;
-        write_particles(
+        let outputs = write_particles(
             &self.path("final.csv"),
             rows(&sim.soil, &sim.walls, sim.case().material.density),
-        )?;
-        let results = self.report.finish(sim, &self.opts.out, &self.series)?;
+        )
+        .map_err(anyhow::Error::from)
+        .and_then(|()| self.report.finish(sim, &self.opts.out, &self.series));
+        let results = match (outputs, status) {
+            (Ok(results), _) => results,
+            // A failed run's disk may be full: the small summary.json that
+            // says what happened comes before the large final outputs.
+            (Err(_), Status::Failed) => Results::default(),
+            (Err(e), _) => return Err(e),
+        };
         let summary = Summary {
             case: sim.case().name.clone(),
             dimension: D,

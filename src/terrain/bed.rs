@@ -154,14 +154,15 @@ fn read(path: &Path, key: &str) -> Result<Raster, String> {
 }
 
 /// Refuses a release raster with mass (a value other than 0) where the
-/// terrain has none.
+/// terrain has none, telling cells off the terrain from cells over the
+/// DEM's no-data cells (a DEM with holes under the release).
 fn inside_terrain<const D: usize>(
     r: &Raster,
     key: &str,
     path: &Path,
     ground: &Ground,
 ) -> Result<(), String> {
-    let mut outside = 0usize;
+    let (mut outside, mut holes) = (0usize, 0usize);
     for row in 0..r.nrows {
         for col in 0..r.ncols {
             let v = r.get(row, col);
@@ -169,13 +170,24 @@ fn inside_terrain<const D: usize>(
             let mut p = Vector::<D>::zeros();
             (p[0], p[1]) = (x, y);
             if v.is_finite() && v != 0.0 && Field::<D>::at(ground, &p).is_none() {
-                outside += 1;
+                match ground {
+                    Ground::Dem(dem) if dem.cell_of(x, y).is_some() => holes += 1,
+                    _ => outside += 1,
+                }
             }
         }
     }
+    if holes > 0 {
+        return Err(format!(
+            "key `terrain.dem`: no-data cells under the release: {holes} cells with mass of \
+             `{key}` ({}) lie over cells of the DEM without a height (or next to them); \
+             expected heights wherever the release has mass",
+            path.display()
+        ));
+    }
     if outside > 0 {
         return Err(format!(
-            "key `{key}`: {}: {outside} cells with mass lie outside the terrain or over its no-data cells",
+            "key `{key}`: {}: {outside} cells with mass lie outside the terrain",
             path.display()
         ));
     }
