@@ -30,8 +30,8 @@ fn absurd_terrain_heights_are_refused() {
 
 /// Runs the coarse Bui case for a few steps into `out` (its checkpoint
 /// written at the end).
-fn short_run(out: &std::path::Path) {
-    let o = talus(&[
+fn short_run(out: &std::path::Path) -> std::process::Output {
+    talus(&[
         "run",
         "cases/bui2008.toml",
         "--quiet",
@@ -43,7 +43,12 @@ fn short_run(out: &std::path::Path) {
         "time.end=0.01",
         "--set",
         "output.frames=\"none\"",
-    ]);
+    ])
+}
+
+/// As `short_run`, which must succeed.
+fn completed_run(out: &std::path::Path) {
+    let o = short_run(out);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
@@ -63,7 +68,7 @@ fn resume(dir: &std::path::Path) -> (bool, String) {
 fn a_damaged_checkpoint_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    short_run(&out);
+    completed_run(&out);
     let file = out.join("checkpoint.bin");
     let good = std::fs::read(&file).unwrap();
     let mut seed: u64 = 0x1234_5678;
@@ -96,7 +101,7 @@ fn the_case_in_a_checkpoint_is_checked_on_resume() {
     use talus::run::checkpoint::{self, Checkpoint};
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    short_run(&out);
+    completed_run(&out);
     let (dim, payload) = checkpoint::read(&out).unwrap();
     assert_eq!(dim, 2);
     let mut c = Checkpoint::<2>::decode(&payload).unwrap();
@@ -250,17 +255,7 @@ fn a_failed_write_names_the_file_and_ends_the_run_as_failed() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     std::fs::create_dir_all(out.join("series.csv.tmp")).unwrap();
-    let o = talus(&[
-        "run",
-        "cases/bui2008.toml",
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-        "--set",
-        "resolution.dx=0.01",
-        "--set",
-        "time.end=0.01",
-    ]);
+    let o = short_run(&out);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
         !o.status.success(),

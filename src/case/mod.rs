@@ -560,19 +560,20 @@ impl Case {
         }
     }
 
-    /// The material after each stage, in time order, each stage changing
-    /// the material the earlier ones left (as `stages::Stages` applies
-    /// them), named by the stage's key in the file.
-    fn staged_materials(&self) -> Vec<(String, MaterialParams)> {
+    /// Every material a run uses, named by its key in the file: the case's
+    /// (`material`), then the one after each stage in time order, each stage
+    /// changing the material the earlier ones left (as `stages::Stages`
+    /// applies them).
+    fn materials(&self) -> Vec<(String, MaterialParams)> {
         let mut order: Vec<usize> = (0..self.stages.len()).collect();
         order.sort_by(|&a, &b| self.stages[a].time.total_cmp(&self.stages[b].time));
         let mut m = self.material.clone();
-        order
-            .into_iter()
-            .map(|k| {
-                m = self.stages[k].apply(&m);
-                (format!("stages[{k}]"), m.clone())
-            })
+        let staged = order.into_iter().map(|k| {
+            m = self.stages[k].apply(&m);
+            (format!("stages[{k}]"), m.clone())
+        });
+        std::iter::once(("material".to_string(), self.material.clone()))
+            .chain(staged)
             .collect()
     }
 
@@ -646,12 +647,11 @@ impl Case {
                 Range::Closed(1.0, 20.0),
             ));
         }
-        checks.extend(material_checks("material", &self.material));
-        let staged = self.staged_materials();
+        let materials = self.materials();
         for (k, s) in self.stages.iter().enumerate() {
             checks.push((format!("stages[{k}].time"), s.time, Range::NonNegative));
         }
-        for (prefix, m) in &staged {
+        for (prefix, m) in &materials {
             checks.extend(material_checks(prefix, m));
         }
         checks.push((
@@ -707,8 +707,7 @@ impl Case {
             .numerics
             .dp_fit
             .unwrap_or(DpFit::default_for(self.dimension));
-        let materials = std::iter::once(("material".to_string(), self.material.clone()));
-        for (prefix, m) in materials.chain(staged) {
+        for (prefix, m) in materials {
             match (m.viscosity_alpha, m.kinematic_viscosity) {
                 (Some(_), Some(_)) => {
                     return Err(format!(
@@ -873,10 +872,7 @@ impl Case {
             .numerics
             .dp_fit
             .unwrap_or(DpFit::default_for(self.dimension));
-        let staged = self.staged_materials().into_iter();
-        for (prefix, m) in
-            std::iter::once(("material".to_string(), self.material.clone())).chain(staged)
-        {
+        for (prefix, m) in self.materials() {
             let c = DruckerPrager::new(&m, fit).sound_speed;
             let viscous = 0.125 * h * h / m.kinematic_viscosity.unwrap_or(0.0);
             let dt = (t.cfl * h / c).min(viscous);
