@@ -29,11 +29,24 @@
 //!   the linearised (acoustic) Riemann problem between the two particles,
 //!   `p_d = -Z u min(beta |u| / c, 1)`, `u = v_ij.x_ij / r` (the normal
 //!   relative speed, positive when separating), `Z = rho_ij c_ij` the pair's
-//!   acoustic impedance and beta the limiter (20): the low-dissipation
-//!   Riemann solver of Zhang, Hu & Adams (2017, J. Comput. Phys. 335), as
-//!   SPHinXsys applies it to granular continua; `Pi_ij = p_d/(rho_i rho_j)`.
-//!   Quadratic in u below `c/beta`, so slow deformation keeps nearly all its
-//!   energy; it acts on separating pairs as well as approaching ones.
+//!   acoustic impedance and beta the limiter: the low-dissipation Riemann
+//!   solver of Zhang, Hu & Adams (2017, J. Comput. Phys. 335) as SPHinXsys's
+//!   plastic integration applies it to granular continua
+//!   (`PlasticIntegration2ndHalf`): on separating pairs only
+//!   (`riemann_pairs = "separating"`, the default; `"all"` adds approaching
+//!   ones), so that it resists the pulling apart of the toe and leaves
+//!   compression to the stress; against walls `u = 2 v_i.n` on the wall's
+//!   normal n and the jump acts along n (it holds a particle lifting off
+//!   the floor, and leaves sliding along the wall to the wall condition).
+//!   The limiter is the solver's default, beta = 3, on soil and wall pairs;
+//!   SPHinXsys's plastic integration takes 20 D between soil particles,
+//!   which damps the Bui collapse at dx 5 mm to a front 13 % short
+//!   (docs/validation.md).
+//!   `Pi_ij = p_d/(rho_i rho_j)`. Quadratic in u below `c/beta`
+//!   (`p_d = -beta rho u^2`), so slow deformation keeps nearly all its
+//!   energy, and, u being a velocity difference over one spacing, it
+//!   vanishes as dx^2 under refinement: a numerical dissipation, not a
+//!   rheology.
 //!
 //! Wall pairs see the wall image (`boundary`); `dissipation.wall_viscosity =
 //! false` takes the viscosity off them, leaving the wall's tangential
@@ -50,8 +63,12 @@ use serde::{Deserialize, Serialize};
 pub struct Dissipation {
     /// The dissipative pressure jump on every pair (soil and wall).
     pub riemann: bool,
-    /// Its limiter beta: `min(beta |u|/c, 1)`.
+    /// Its limiter beta on soil pairs, `min(beta |u|/c, 1)`.
     pub riemann_limiter: Real,
+    /// Its limiter on soil-wall pairs.
+    pub riemann_wall_limiter: Real,
+    /// The pairs it acts on.
+    pub riemann_pairs: RiemannPairs,
     /// Whether the viscosity acts on soil-wall pairs.
     pub wall_viscosity: bool,
 }
@@ -60,10 +77,24 @@ impl Default for Dissipation {
     fn default() -> Self {
         Self {
             riemann: false,
-            riemann_limiter: 20.0,
+            riemann_limiter: 3.0,
+            riemann_wall_limiter: 3.0,
+            riemann_pairs: RiemannPairs::Separating,
             wall_viscosity: true,
         }
     }
+}
+
+/// The pairs the dissipative pressure jump acts on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RiemannPairs {
+    /// Approaching and separating pairs.
+    All,
+    /// Separating pairs only (`u > 0`), as SPHinXsys's plastic integration
+    /// applies it: it resists pulling apart and leaves compression to the
+    /// stress.
+    Separating,
 }
 
 /// The form of the liquid-regime viscosity, from the materials.
@@ -118,21 +149,26 @@ impl Viscosity {
     }
 }
 
-/// `Pi_ij` of the dissipative pressure jump, `p_d / (rho_i rho_j)` with
-/// `p_d = -Z u min(beta |u|/c, 1)`, `u = v_ij.x_ij / r`, `Z = rho_ij c_ij`.
+/// The dissipative pressure jump `p_d = -Z u min(beta |u|/c, 1)` of a pair
+/// whose normal relative speed is `u` (positive apart), `Z = rho c` with
+/// `rho` and `c` the pair means and beta the `limiter`; zero on approaching
+/// pairs when only separating ones are dissipated. A soil pair takes
+/// `Pi_ij = p_d/(rho_i rho_j)`; a wall pair the pressure `p_d` along the
+/// wall's normal (`physics`).
 #[inline(always)]
-pub fn riemann_pi(
+pub fn riemann_jump(
     mi: &DruckerPrager,
     mj: &DruckerPrager,
-    (rho_i, rho_j): (Real, Real),
-    vx: Real,
-    r: Real,
+    rho: Real,
+    u: Real,
     limiter: Real,
+    pairs: RiemannPairs,
 ) -> Real {
-    let u = vx / r;
+    if pairs == RiemannPairs::Separating && u <= 0.0 {
+        return 0.0;
+    }
     let c = 0.5 * (mi.sound_speed + mj.sound_speed);
-    let z = 0.5 * (rho_i + rho_j) * c;
-    -z * u * (limiter * u.abs() / c).min(1.0) / (rho_i * rho_j)
+    -rho * c * u * (limiter * u.abs() / c).min(1.0)
 }
 
 #[cfg(test)]
@@ -187,14 +223,17 @@ mod tests {
     fn riemann_jump_is_quadratic_when_slow_and_acoustic_when_fast() {
         let m = material(Some(0.0), None);
         let (rho, c) = (2000.0, m.sound_speed);
-        let r = 1e-3;
         let slow = 0.01 * c / 20.0;
-        // Separating at u: Pi = -rho c u (20 u/c) / rho^2 = -20 u^2 / rho.
-        let pi = riemann_pi(&m, &m, (rho, rho), slow * r, r, 20.0);
-        assert!((pi + 20.0 * slow * slow / rho).abs() < 1e-12 * pi.abs());
+        // Separating at u: p_d = -rho c u (20 u/c) = -20 rho u^2.
+        let p = riemann_jump(&m, &m, rho, slow, 20.0, RiemannPairs::All);
+        assert!((p + 20.0 * rho * slow * slow).abs() < 1e-12 * p.abs());
         // Approaching fast: the full acoustic impedance, p_d = rho c |u|.
         let fast = 2.0 * c / 20.0;
-        let pi = riemann_pi(&m, &m, (rho, rho), -fast * r, r, 20.0);
-        assert!((pi - c * fast / rho).abs() < 1e-12 * pi);
+        let p = riemann_jump(&m, &m, rho, -fast, 20.0, RiemannPairs::All);
+        assert!((p - rho * c * fast).abs() < 1e-12 * p);
+        // Separating pairs only: approach is left to the stress.
+        let pairs = RiemannPairs::Separating;
+        assert_eq!(riemann_jump(&m, &m, rho, -fast, 20.0, pairs), 0.0);
+        assert!(riemann_jump(&m, &m, rho, slow, 20.0, pairs) < 0.0);
     }
 }

@@ -31,4 +31,6 @@ pub(crate) trait PairSum<const D: usize> {
     fn begin_walls(&mut self) {}
     /// Called for each friction wall neighbour, with its normal.
     fn friction_wall(&mut self, _normal: &Vector<D>) {}
+    /// Called before each wall neighbour is added, with its normal.
+    fn wall_normal(&mut self, _normal: &Vector<D>) {}
 }

@@ -15,7 +15,7 @@
 //! Wall neighbours enter as images of the soil particle (`boundary`).
 
 use crate::boundary::{self, Walls};
-use crate::dissipation::{Dissipation, Viscosity, riemann_pi};
+use crate::dissipation::{Dissipation, Viscosity, riemann_jump};
 use crate::kernel::Kernel;
 use crate::material::DruckerPrager;
 use crate::neighbours::{CellList, inside};
@@ -109,6 +109,8 @@ struct Sums<'a, 'm, const D: usize> {
     friction: bool,
     /// Whether the wall neighbours are being added.
     on_walls: bool,
+    /// The normal of the wall neighbour being added.
+    wall_normal: Vector<D>,
 }
 
 impl<const D: usize> Sums<'_, '_, D> {
@@ -146,6 +148,11 @@ impl<const D: usize> PairSum<D> for Sums<'_, '_, D> {
 
     fn friction_wall(&mut self, normal: &Vector<D>) {
         self.friction_normal += normal;
+    }
+
+    #[inline(always)]
+    fn wall_normal(&mut self, normal: &Vector<D>) {
+        self.wall_normal = *normal;
     }
 }
 
@@ -295,9 +302,19 @@ impl<const D: usize> Model<'_, D> {
         }
         if self.dissipation.riemann {
             let (mi, mj) = materials();
-            let limiter = self.dissipation.riemann_limiter;
-            let pi = riemann_pi(mi, mj, (i.rho, j.rho), vx, r, limiter);
-            sums.acc -= grad * (mass * pi);
+            let d = &self.dissipation;
+            if sums.on_walls {
+                // SPHinXsys's wall form: u = 2 (v_i - v_w).n along the wall's
+                // normal, the walls at rest; the jump acts along n.
+                let n = sums.wall_normal;
+                let u = 2.0 * i.v.dot(&n);
+                let p = riemann_jump(mi, mj, i.rho, u, d.riemann_wall_limiter, d.riemann_pairs);
+                sums.acc -= n * (j.volume * p * self.kernel.dw(r) / i.rho);
+            } else {
+                let rho = 0.5 * (i.rho + j.rho);
+                let p = riemann_jump(mi, mj, rho, vx / r, d.riemann_limiter, d.riemann_pairs);
+                sums.acc -= grad * (mass * p / (i.rho * j.rho));
+            }
         }
         if sums.my_art.is_some() || art_j.is_some() {
             let zero = Matrix::<D>::zeros();
@@ -434,6 +451,7 @@ impl<const D: usize> Model<'_, D> {
                 friction_normal: Vector::<D>::zeros(),
                 friction,
                 on_walls: false,
+                wall_normal: Vector::<D>::zeros(),
             };
             around.for_each(i, &gathered, &mut sums);
             let material = self.materials[soil.material[i] as usize].at_speed(me.v.norm());

@@ -355,17 +355,20 @@ fn stages_change_the_material_at_their_time() {
     );
 }
 
-/// A block sliding on a free-slip floor feels no tangential traction (the wall
-/// images mirror the shear stress), while a no-slip floor brakes it.
+/// A layer sliding on a free-slip floor (periodic, so that no end wall
+/// holds it) feels no tangential traction (the wall images mirror the shear
+/// stress; the dissipative pressure jump acts along the wall's normal
+/// only), while a no-slip floor brakes it.
 #[test]
 fn free_slip_floor_exerts_no_friction_no_slip_does() {
-    let slide = |condition: &str| -> Real {
+    let slide = |condition: &str, riemann: bool| -> Real {
         let case = common::case(
             common::COLUMN_2D,
             &[
-                "domain.length=0.5",
+                "domain.periodic=true",
                 "column.height=0.02",
                 &format!("boundary.condition=\"{condition}\""),
+                &format!("dissipation.riemann={riemann}"),
             ],
         );
         let mut sim = common::simulation::<2>(case);
@@ -377,9 +380,14 @@ fn free_slip_floor_exerts_no_friction_no_slip_does() {
         common::run_to(&mut sim, &mut integrator, 0.05);
         sim.momentum()[0] / p0
     };
-    let (free, stuck) = (slide("free_slip"), slide("no_slip"));
-    println!("momentum kept after 0.05 s: free slip {free:.4}, no slip {stuck:.4}");
+    let (free, stuck) = (slide("free_slip", false), slide("no_slip", false));
+    let riemann = slide("free_slip", true);
+    println!(
+        "momentum kept after 0.05 s: free slip {free:.4} ({riemann:.4} with the \
+         pressure jump), no slip {stuck:.4}"
+    );
     assert!(free > 0.999, "free slip lost momentum: {free}");
+    assert!(riemann > 0.999, "the pressure jump braked: {riemann}");
     assert!(stuck < 0.8, "no slip did not brake: {stuck}");
 }
 

@@ -57,10 +57,11 @@ pub(crate) fn add_images<const D: usize>(
     sum.begin_walls();
     inside(wall_cells, xi, &walls.x, support, |j, xij, r2| {
         let condition = walls.condition[j];
+        let n = &walls.normal[j];
+        sum.wall_normal(n);
         if condition == WallCondition::NoSlip {
             return sum.add(xij, r2, &no_slip, my_art);
         }
-        let n = &walls.normal[j];
         if condition == WallCondition::Friction {
             sum.friction_wall(n);
         }

@@ -634,6 +634,11 @@ impl Case {
                 self.dissipation.riemann_limiter,
                 Range::Positive,
             ),
+            (
+                "dissipation.riemann_wall_limiter",
+                self.dissipation.riemann_wall_limiter,
+                Range::Positive,
+            ),
         ]
         .into_iter()
         .map(|(k, v, r)| (k.to_string(), v, r))
