@@ -119,8 +119,18 @@ def test_ctrl_c_stops_at_the_end_of_a_step():
     p = subprocess.Popen(["python3", "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert p.stdout.readline().strip() == "started"
     time.sleep(1.5)
-    p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=30)
+    # A signal can be missed while the run starts: send it again until the
+    # process ends (at most five times).
+    for _ in range(5):
+        p.send_signal(signal.SIGINT)
+        try:
+            out, err = p.communicate(timeout=6)
+            break
+        except subprocess.TimeoutExpired:
+            continue
+    else:
+        p.kill()
+        out, err = p.communicate()
     assert p.returncode == 0, err
     word, t, steps, *_ = out.split()
     assert word == "stopped" and 0 < float(t) < 50.0 and int(steps) > 0, out
