@@ -149,12 +149,22 @@ impl Viscosity {
     }
 }
 
+impl RiemannPairs {
+    /// Whether the jump acts on a pair whose normal relative motion has the
+    /// sign of `u` (positive apart): the separating-only test comes before
+    /// anything is computed for the pair.
+    #[inline(always)]
+    pub fn act_on(self, u: Real) -> bool {
+        self == RiemannPairs::All || u > 0.0
+    }
+}
+
 /// The dissipative pressure jump `p_d = -Z u min(beta |u|/c, 1)` of a pair
 /// whose normal relative speed is `u` (positive apart), `Z = rho c` with
-/// `rho` and `c` the pair means and beta the `limiter`; zero on approaching
-/// pairs when only separating ones are dissipated. A soil pair takes
+/// `rho` and `c` the pair means and beta the `limiter`. A soil pair takes
 /// `Pi_ij = p_d/(rho_i rho_j)`; a wall pair the pressure `p_d` along the
-/// wall's normal (`physics`).
+/// wall's normal (`boundary::wall_jump`). Which pairs take it is
+/// `RiemannPairs::act_on`.
 #[inline(always)]
 pub fn riemann_jump(
     mi: &DruckerPrager,
@@ -162,11 +172,7 @@ pub fn riemann_jump(
     rho: Real,
     u: Real,
     limiter: Real,
-    pairs: RiemannPairs,
 ) -> Real {
-    if pairs == RiemannPairs::Separating && u <= 0.0 {
-        return 0.0;
-    }
     let c = 0.5 * (mi.sound_speed + mj.sound_speed);
     -rho * c * u * (limiter * u.abs() / c).min(1.0)
 }
@@ -225,15 +231,16 @@ mod tests {
         let (rho, c) = (2000.0, m.sound_speed);
         let slow = 0.01 * c / 20.0;
         // Separating at u: p_d = -rho c u (20 u/c) = -20 rho u^2.
-        let p = riemann_jump(&m, &m, rho, slow, 20.0, RiemannPairs::All);
+        let p = riemann_jump(&m, &m, rho, slow, 20.0);
         assert!((p + 20.0 * rho * slow * slow).abs() < 1e-12 * p.abs());
         // Approaching fast: the full acoustic impedance, p_d = rho c |u|.
         let fast = 2.0 * c / 20.0;
-        let p = riemann_jump(&m, &m, rho, -fast, 20.0, RiemannPairs::All);
+        let p = riemann_jump(&m, &m, rho, -fast, 20.0);
         assert!((p - rho * c * fast).abs() < 1e-12 * p);
         // Separating pairs only: approach is left to the stress.
-        let pairs = RiemannPairs::Separating;
-        assert_eq!(riemann_jump(&m, &m, rho, -fast, 20.0, pairs), 0.0);
-        assert!(riemann_jump(&m, &m, rho, slow, 20.0, pairs) < 0.0);
+        assert!(RiemannPairs::All.act_on(-fast) && RiemannPairs::All.act_on(slow));
+        assert!(!RiemannPairs::Separating.act_on(-fast));
+        assert!(!RiemannPairs::Separating.act_on(0.0));
+        assert!(RiemannPairs::Separating.act_on(slow));
     }
 }

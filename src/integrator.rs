@@ -15,13 +15,14 @@
 //! viscous limit of mu(I)), from the rates at the start of the step, and
 //! never steps past a stage time or an output time.
 
-use crate::boundary::{FrictionLaw, WallCondition, contact};
-use crate::case::Case;
+use crate::boundary::{FrictionLaw, WallCondition, WallPressure, contact};
+use crate::case::{Case, Setup};
 use crate::dissipation::{Dissipation, Viscosity};
 use crate::neighbours::CellList;
 use crate::particles::{Soil, State};
 use crate::physics::Buffers;
 use crate::physics::{ArtificialStress, Model, Neighbourhood, Rate};
+use crate::scene::tank;
 use crate::simulation::Simulation;
 use crate::space::{Real, Sym3, Vector};
 use rayon::prelude::*;
@@ -53,6 +54,12 @@ pub struct Parameters<const D: usize> {
     pub dx: Real,
     /// The friction law of friction walls and of the terrain contact.
     pub friction: Option<FrictionLaw>,
+    /// The pressure of the wall images.
+    pub wall_pressure: WallPressure,
+    /// A tank's interior `[0, interior]` (the walls' faces), for the contact.
+    pub tank: Option<Vector<D>>,
+    /// Whether isolated particles shed their stress.
+    pub relax_isolated: bool,
 }
 
 impl<const D: usize> Parameters<D> {
@@ -68,6 +75,12 @@ impl<const D: usize> Parameters<D> {
             period: case.period(),
             dx: case.resolution.dx,
             friction: case.boundary.friction,
+            wall_pressure: case.boundary.wall_pressure,
+            tank: match case.setup() {
+                Setup::Tank { domain, .. } => Some(tank::interior(domain)),
+                Setup::Field { .. } => None,
+            },
+            relax_isolated: case.numerics.relax_isolated_stress,
         }
     }
 }
@@ -130,6 +143,8 @@ impl<const D: usize> Integrator<D> {
             inv_w_dx: 1.0 / sim.kernel.w(p.dx),
             viscosity: Viscosity::of(&sim.materials),
             dissipation: p.dissipation,
+            wall_pressure: p.wall_pressure,
+            relax_isolated: p.relax_isolated,
         }
     }
 
@@ -236,14 +251,13 @@ impl<const D: usize> Integrator<D> {
         self.advance(sim, dt, Substep::Half);
         self.evaluate(sim, true);
         self.advance(sim, dt, Substep::Full);
+        let (dx, friction) = (self.params.dx, self.params.friction.as_ref());
         if let Some(site) = &sim.site {
-            contact::terrain(
-                &mut self.next,
-                &site.bed,
-                self.params.dx,
-                self.params.friction.as_ref(),
-            );
+            contact::terrain(&mut self.next, &site.bed, dx, friction);
             self.drop_off_terrain(sim);
+        } else if let Some(interior) = &self.params.tank {
+            let periodic = self.params.period.is_some();
+            contact::tank(&mut self.next, interior, periodic, dx, friction);
         }
         self.check(sim)?;
         std::mem::swap(&mut sim.soil.state, &mut self.next);

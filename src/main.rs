@@ -167,6 +167,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    default_sigpipe();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) if !e.use_stderr() => e.exit(), // --help, --version
@@ -187,6 +188,18 @@ fn main() -> ExitCode {
             eprintln!("error: {}", one_line(&format!("{e:#}")));
             ExitCode::FAILURE
         }
+    }
+}
+
+/// A closed standard output (`talus check case.toml | head -1`) ends the
+/// process quietly, as it ends other Unix tools, instead of the panic of
+/// `println!` (Rust starts programs with SIGPIPE ignored). Files being written
+/// are unaffected: outputs are written atomically and checkpoints stay whole.
+fn default_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: sets the default disposition of one signal, before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
 

@@ -14,7 +14,7 @@
 //!
 //! Wall neighbours enter as images of the soil particle (`boundary`).
 
-use crate::boundary::{self, Walls};
+use crate::boundary::{self, WallPressure, Walls};
 use crate::dissipation::{Dissipation, Viscosity, riemann_jump};
 use crate::kernel::Kernel;
 use crate::material::DruckerPrager;
@@ -55,6 +55,14 @@ pub struct Model<'a, const D: usize> {
     /// The form of the liquid-regime viscosity.
     pub viscosity: Viscosity,
     pub dissipation: Dissipation,
+    /// The pressure of the wall images (`boundary::WallPressure`).
+    pub wall_pressure: WallPressure,
+    /// Whether a particle with no soil neighbour sheds its stress,
+    /// `dsigma/dt = -sigma c_s/h` (over one acoustic time of the support): a
+    /// grain in flight has no contacts, and a stress kept from the bulk would
+    /// throw it off the first wall it meets. Such a particle then rests on
+    /// the wall contact (`boundary::contact`), half a spacing into the wall.
+    pub relax_isolated: bool,
 }
 
 /// The time derivatives of one soil particle.
@@ -121,15 +129,9 @@ impl<const D: usize> Sums<'_, '_, D> {
             + self.acc
     }
 
-    /// The push `N n` of the friction walls (`boundary`): the walls' part of
-    /// the acceleration along their mean normal n, where it pushes away.
+    /// The push `N n` of the friction walls (`boundary::friction::push`).
     fn friction_push(&self, acceleration: &Vector<D>) -> Vector<D> {
-        let norm = self.friction_normal.norm();
-        if norm == 0.0 {
-            return Vector::<D>::zeros();
-        }
-        let n = self.friction_normal / norm;
-        n * (acceleration - self.before_walls).dot(&n).max(0.0)
+        boundary::friction::push(&self.friction_normal, &(acceleration - self.before_walls))
     }
 }
 
@@ -166,7 +168,7 @@ struct GradientSum<'a, 'm, const D: usize> {
 impl<const D: usize> PairSum<D> for GradientSum<'_, '_, D> {
     #[inline(always)]
     fn add(&mut self, xij: &Vector<D>, r2: Real, j: &Side<D>, _: Option<&Matrix<D>>) {
-        let (_, grad) = self.model.gradient(xij, r2);
+        let (_, _, grad) = self.model.gradient(xij, r2);
         self.grad_v += Model::velocity_gradient(&self.me, j, &grad);
     }
 }
@@ -254,11 +256,12 @@ struct Gathered<'a, const D: usize> {
 }
 
 impl<const D: usize> Model<'_, D> {
-    /// r and `grad_i W_ij` at `x_ij`, `r^2 = |x_ij|^2` inside the support.
+    /// r, `W'(r)` and `grad_i W_ij` at `x_ij`, `r^2 = |x_ij|^2` inside the support.
     #[inline(always)]
-    fn gradient(&self, xij: &Vector<D>, r2: Real) -> (Real, Vector<D>) {
+    fn gradient(&self, xij: &Vector<D>, r2: Real) -> (Real, Real, Vector<D>) {
         let r = r2.sqrt();
-        (r, xij * (self.kernel.dw(r) / r))
+        let dw = self.kernel.dw(r);
+        (r, dw, xij * (dw / r))
     }
 
     /// Velocity-gradient term `-(m_j/rho_j) v_ij (x) grad_i W_ij` of pair ij.
@@ -278,13 +281,17 @@ impl<const D: usize> Model<'_, D> {
         sums: &mut Sums<'_, '_, D>,
     ) {
         let i = &sums.me;
-        let (r, grad) = self.gradient(xij, r2);
+        let (r, dw, grad) = self.gradient(xij, r2);
         let vij = i.v - j.v;
         let mass = j.rho * j.volume;
         sums.drho += mass * vij.dot(&grad);
         sums.grad_v += Self::velocity_gradient(i, j, &grad);
         sums.volume_gradient += grad * j.volume;
         sums.stress_force += j.stress_volume * grad;
+        if sums.on_walls && self.wall_pressure == WallPressure::Hydrostatic {
+            let p = boundary::hydrostatic_pressure(i.rho, &self.gravity, xij);
+            sums.stress_force -= grad * (j.volume * p);
+        }
         let vx = vij.dot(xij);
         let materials = || {
             (
@@ -300,21 +307,16 @@ impl<const D: usize> Model<'_, D> {
                 .pi::<D>(mi, mj, vx, r2, i.rho + j.rho, self.kernel.h());
             sums.acc -= grad * (mass * pi);
         }
-        if self.dissipation.riemann {
+        let d = &self.dissipation;
+        if d.riemann && sums.on_walls {
+            let mi = &self.materials[i.material as usize];
+            let n = &sums.wall_normal;
+            sums.acc += boundary::wall_jump(d, mi, &i.v, i.rho, n, j.volume, dw);
+        } else if d.riemann && d.riemann_pairs.act_on(vx) {
             let (mi, mj) = materials();
-            let d = &self.dissipation;
-            if sums.on_walls {
-                // SPHinXsys's wall form: u = 2 (v_i - v_w).n along the wall's
-                // normal, the walls at rest; the jump acts along n.
-                let n = sums.wall_normal;
-                let u = 2.0 * i.v.dot(&n);
-                let p = riemann_jump(mi, mj, i.rho, u, d.riemann_wall_limiter, d.riemann_pairs);
-                sums.acc -= n * (j.volume * p * self.kernel.dw(r) / i.rho);
-            } else {
-                let rho = 0.5 * (i.rho + j.rho);
-                let p = riemann_jump(mi, mj, rho, vx / r, d.riemann_limiter, d.riemann_pairs);
-                sums.acc -= grad * (mass * p / (i.rho * j.rho));
-            }
+            let rho = 0.5 * (i.rho + j.rho);
+            let p = riemann_jump(mi, mj, rho, vx / r, d.riemann_limiter);
+            sums.acc -= grad * (mass * p / (i.rho * j.rho));
         }
         if sums.my_art.is_some() || art_j.is_some() {
             let zero = Matrix::<D>::zeros();
@@ -476,6 +478,32 @@ impl<const D: usize> Model<'_, D> {
                 .enumerate()
                 .for_each(|(i, (out, push))| (*out, *push) = rate(i));
         }
+        if self.relax_isolated {
+            self.relax_isolated_stress(around, out);
+        }
+    }
+
+    /// Replaces the stress rate of every soil particle with no soil
+    /// neighbour by the relaxation `dsigma/dt = -sigma c_s/h`
+    /// (`Model::relax_isolated`; a pass of its own, so that the pair sums
+    /// cost nothing more when it is off).
+    fn relax_isolated_stress(&self, around: &Neighbourhood<'_, D>, out: &mut [Rate<D>]) {
+        let (state, support, h) = (around.state, self.kernel.support(), self.kernel.h());
+        out.par_iter_mut().enumerate().for_each(|(i, out)| {
+            let mut alone = true;
+            inside(
+                around.soil_cells,
+                &state.x[i],
+                &state.x,
+                support,
+                |_, _, _| alone = false,
+            );
+            if alone {
+                let c = self.materials[around.soil.material[i] as usize].sound_speed;
+                out.dsigma = Sym3::from(&(state.sigma[i].tensor() * (-c / h)));
+                out.dlambda = 0.0;
+            }
+        });
     }
 }
 

@@ -39,6 +39,23 @@ fn good_case_passes_check() {
 }
 
 #[test]
+fn closed_stdout_ends_quietly() {
+    // `talus check case | head -0`: the reader is gone before talus writes.
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args(["check", "cases/bui2008.toml"])
+        .current_dir(root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("talus runs");
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_ne!(out.status.code(), Some(101), "{err}");
+}
+
+#[test]
 fn malformed_toml_is_rejected() {
     assert_rejected(
         &GOOD.replace("dx = 0.005", "dx = = 0.005"),

@@ -511,3 +511,88 @@ fn periodic_layer_is_the_same_in_every_column() {
     // The layer settled under its weight: stress at the bottom is compressive.
     assert!(sim.soil.sigma[0][(1, 1)] < -0.5 * 2000.0 * 9.81 * 0.03);
 }
+
+/// With `boundary.wall_pressure = "hydrostatic"` a wall image carries the
+/// particle's stress plus the weight of the material between them (Adami, Hu
+/// & Adams 2012), so a thin layer needs less stress of its own to stand on
+/// the floor: a layer two particles thick, released without stress, sinks
+/// less into the floor before it holds (measured: 0.28 um with the image
+/// alone, 0.20 um with the hydrostatic pressure; a wrong sign would sink it
+/// further).
+#[test]
+fn hydrostatic_wall_pressure_holds_a_thin_layer_higher() {
+    let sinking = |pressure: &str| -> Real {
+        let case = common::case(
+            common::COLUMN_2D,
+            &[
+                "resolution.dx=0.0025",
+                "column.height=0.005",
+                "initial_stress.state=\"zero\"",
+                &format!("boundary.wall_pressure=\"{pressure}\""),
+            ],
+        );
+        let mut sim = common::simulation::<2>(case);
+        let mut integrator = Integrator::new(&sim);
+        common::run_to(&mut sim, &mut integrator, 0.05);
+        let n = sim.soil.len() as Real;
+        -(0..sim.soil.len())
+            .map(|i| sim.soil.x[i][1] - sim.soil.x0[i][1])
+            .sum::<Real>()
+            / n
+    };
+    let image = sinking("image");
+    let hydrostatic = sinking("hydrostatic");
+    println!("mean settlement of the layer: image {image:.4e} m, hydrostatic {hydrostatic:.4e} m");
+    assert!(
+        hydrostatic > 0.0 && hydrostatic < 0.85 * image,
+        "image {image}, hydrostatic {hydrostatic}"
+    );
+}
+
+/// A particle alone, dropped with a stress it kept from a bulk (a frozen
+/// 1 kPa pressure), on a Coulomb floor. With `numerics.relax_isolated_stress`
+/// it sheds that stress in flight, lands, and the wall contact holds it at
+/// rest half a spacing into the floor (`boundary::contact`); without, the
+/// wall images push on its frozen stress and it does not settle on the floor.
+#[test]
+fn isolated_particle_sheds_its_stress_and_comes_to_rest_on_the_floor() {
+    let drop = |relax: bool| -> (Real, Real, Real) {
+        let case = common::case(
+            common::COLUMN_2D,
+            &[
+                "resolution.dx=0.005",
+                "column.length=0.005",
+                "column.height=0.005",
+                "domain.length=0.1",
+                "boundary.condition=\"friction\"",
+                "boundary.friction.law=\"coulomb\"",
+                "boundary.friction.mu=0.5",
+                &format!("numerics.relax_isolated_stress={relax}"),
+            ],
+        );
+        let mut sim = common::simulation::<2>(case);
+        assert_eq!(sim.soil.len(), 1);
+        sim.soil.state.x[0] = Vector::<2>::new(0.05, 0.02);
+        sim.soil.state.v[0] = Vector::<2>::new(0.2, 0.0);
+        let pressure = nalgebra::Matrix3::from_diagonal_element(-1000.0);
+        sim.soil.state.sigma[0] = talus::space::Sym3::from(&pressure);
+        let mut integrator = Integrator::new(&sim);
+        common::run_to(&mut sim, &mut integrator, 0.5);
+        let stress = sim.soil.sigma[0].tensor().norm();
+        (sim.soil.v[0].norm(), sim.soil.x[0][1], stress)
+    };
+    let (speed, z, stress) = drop(true);
+    println!("relaxed: speed {speed:.2e} m/s, height {z:.4} m, |sigma| {stress:.2e} Pa");
+    assert!(speed < 1e-6, "still moving at {speed} m/s");
+    assert!(
+        (z + 0.0025).abs() < 1e-9,
+        "rests at z = {z}, not half a spacing into the floor"
+    );
+    assert!(stress < 1e-3, "kept a stress of {stress} Pa");
+    let (speed, z, stress) = drop(false);
+    println!("frozen: speed {speed:.2e} m/s, height {z:.4} m, |sigma| {stress:.2e} Pa");
+    assert!(
+        z > 0.0,
+        "the frozen stress did not hold it above the floor: z = {z}"
+    );
+}

@@ -1,7 +1,7 @@
 //! Basal friction on walls and terrain (docs/PHYSICS.md section 6).
 //!
 //! A wall particle with the `friction` condition shows the soil the
-//! free-slip mirror image (`physics::Side::mirror_image`: no tangential
+//! free-slip mirror image (`images`: no tangential
 //! traction from the pair sums), and the soil particle records the push of
 //! those walls along their mean normal, `N n` (an acceleration: the normal
 //! contact force per unit mass, the wall part of the momentum sum projected
@@ -52,6 +52,20 @@ fn lucas_mu_w() -> Real {
 }
 fn lucas_u_w() -> Real {
     4.0
+}
+
+/// The push `N n` of the friction walls on a soil particle: `walls_part`,
+/// the walls' part of its acceleration, projected on `n`, the direction of
+/// `normal_sum` (the sum of the normals of the friction walls in its
+/// support), kept where it pushes away from the walls; zero out of contact.
+#[inline(always)]
+pub(crate) fn push<const D: usize>(normal_sum: &Vector<D>, walls_part: &Vector<D>) -> Vector<D> {
+    let norm = normal_sum.norm();
+    if norm == 0.0 {
+        return Vector::<D>::zeros();
+    }
+    let n = normal_sum / norm;
+    n * walls_part.dot(&n).max(0.0)
 }
 
 impl FrictionLaw {

@@ -70,3 +70,44 @@ pub(crate) fn add_images<const D: usize>(
         sum.add(xij, r2, &me.mirror_image(&m, walls.volume), art.as_ref())
     });
 }
+
+/// The hydrostatic pressure `rho_i max(0, g.(x_w - x_i))` of the material
+/// between a soil particle of density `rho` and a wall particle at `x_ij =
+/// x_i - x_w` under gravity `g` (Adami, Hu & Adams 2012, J. Comput. Phys.
+/// 231, Eq. 27, for walls at rest; `WallPressure::Hydrostatic`): added to
+/// the image's stress as `-p I`, zero where the wall is not below.
+#[inline(always)]
+pub(crate) fn hydrostatic_pressure<const D: usize>(
+    rho: Real,
+    g: &Vector<D>,
+    xij: &Vector<D>,
+) -> Real {
+    rho * (-g.dot(xij)).max(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hydrostatic_pressure_is_the_weight_above_a_wall_below() {
+        let g = Vector::<2>::new(0.0, -9.81);
+        // A wall particle 3 mm below (and 1 mm aside): rho g 3 mm.
+        let below = hydrostatic_pressure(2000.0, &g, &Vector::<2>::new(0.001, 0.003));
+        assert!((below - 2000.0 * 9.81 * 0.003).abs() < 1e-9);
+        // Level with the particle or above it: none.
+        assert_eq!(
+            hydrostatic_pressure(2000.0, &g, &Vector::<2>::new(0.003, 0.0)),
+            0.0
+        );
+        assert_eq!(
+            hydrostatic_pressure(2000.0, &g, &Vector::<2>::new(0.0, -0.003)),
+            0.0
+        );
+        // On a tilted frame the depth is taken along gravity.
+        let t = (16.0 as Real).to_radians();
+        let tilted = Vector::<2>::new(9.81 * t.sin(), -9.81 * t.cos());
+        let p = hydrostatic_pressure(1.0, &tilted, &Vector::<2>::new(-0.01, 0.003));
+        assert!((p - 9.81 * (0.01 * t.sin() + 0.003 * t.cos())).abs() < 1e-12);
+    }
+}

@@ -10,19 +10,21 @@
 //!   its density, stress and artificial stress, and its velocity reversed
 //!   (no slip) or mirrored across the wall (free slip, friction).
 //! - `friction`: the friction laws and the Coulomb impulse on the normal push.
+//! - `dissipation`: the viscosity and the dissipative pressure jump on
+//!   soil-wall pairs (the jump along the wall's normal).
 //! - `contact`: field cases: a particle that has sunk into the terrain is put
 //!   back on it, its velocity into the ground taken out, and the same
 //!   friction law applied to the impulse that stopped it.
-//!
-//! Which dissipation acts on wall pairs is `dissipation`'s.
 
 pub mod contact;
+mod dissipation;
 pub mod friction;
 mod images;
 mod walls;
 
+pub(crate) use dissipation::wall_jump;
 pub use friction::FrictionLaw;
-pub(crate) use images::add_images;
+pub(crate) use images::{add_images, hydrostatic_pressure};
 pub use walls::Walls;
 
 use serde::{Deserialize, Serialize};
@@ -39,4 +41,19 @@ pub enum WallCondition {
     /// Free slip plus Coulomb friction on the normal push by the case's
     /// friction law (`friction`).
     Friction,
+}
+
+/// The pressure a wall image shows besides the soil particle's own stress.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum WallPressure {
+    /// The particle's own stress only (Bui et al. 2008): a particle must hold
+    /// a compressive stress to stand on the wall.
+    #[default]
+    Image,
+    /// The particle's stress plus the hydrostatic pressure of the material
+    /// between it and the wall particle, `rho_i max(0, g.(x_w - x_i))`
+    /// (Adami, Hu & Adams 2012, Eq. 27, the walls at rest): a stress-free
+    /// particle rests on the wall, as a grain does.
+    Hydrostatic,
 }

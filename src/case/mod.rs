@@ -6,7 +6,7 @@
 pub mod site;
 
 use crate::boundary::FrictionLaw;
-use crate::boundary::WallCondition;
+use crate::boundary::{WallCondition, WallPressure};
 use crate::dissipation::Dissipation;
 use crate::kernel::KernelKind;
 use crate::material::{DpFit, DruckerPrager, MaterialParams, MuI};
@@ -169,6 +169,10 @@ pub struct Numerics {
     /// laboratory cases (where densities stay within a few per cent).
     #[serde(default = "default_min_density_ratio")]
     pub min_density_ratio: Real,
+    /// Whether the stress of a particle with no soil neighbour relaxes to
+    /// zero (`physics::Model::relax_isolated`).
+    #[serde(default)]
+    pub relax_isolated_stress: bool,
 }
 
 fn default_min_density_ratio() -> Real {
@@ -188,6 +192,7 @@ impl Default for Numerics {
             gravity: default_gravity(),
             slope_angle: 0.0,
             min_density_ratio: default_min_density_ratio(),
+            relax_isolated_stress: false,
         }
     }
 }
@@ -237,6 +242,9 @@ pub struct BoundarySettings {
     /// The friction law of walls with `condition = "friction"`.
     #[serde(default)]
     pub friction: Option<FrictionLaw>,
+    /// The pressure of the wall images besides the particle's own stress.
+    #[serde(default)]
+    pub wall_pressure: WallPressure,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]

@@ -23,7 +23,7 @@ pub fn build<const D: usize>(case: &Case, column: &Column, domain: &Domain) -> S
 
 /// Extent of the tank interior: `[0, length] x [0, width] x [0, height]`
 /// (the y extent only in 3D). The last axis is vertical.
-fn interior<const D: usize>(domain: &Domain) -> Vector<D> {
+pub fn interior<const D: usize>(domain: &Domain) -> Vector<D> {
     let mut e = Vector::<D>::zeros();
     e[0] = domain.length;
     if D == 3 {
