@@ -67,7 +67,9 @@ impl MuI {
 
     /// Inertial number `I = |gamma_dot| d / sqrt(p/rho_s)` (zero without pressure).
     pub fn inertial_number(&self, shear_rate: Real, pressure: Real) -> Real {
-        if pressure > 0.0 {
+        // No shear, no inertia: also where `rho_s/p` overflows (p subnormal,
+        // as on a particle shedding its stress), which would give 0 x inf.
+        if pressure > 0.0 && shear_rate > 0.0 {
             shear_rate * self.grain_diameter * (self.grain_density / pressure).sqrt()
         } else {
             0.0
@@ -174,6 +176,23 @@ mod tests {
         assert_eq!(
             rheology.viscous_stress(&Tensor3::from_diagonal_element(10.0), &l),
             (Tensor3::zeros(), 0.0)
+        );
+        // A vanishing pressure (a particle shedding its stress) with no
+        // shear, uncapped: finite, where rho_s/p overflows.
+        let uncapped = MuI {
+            max_viscosity: Real::INFINITY,
+            ..rheology
+        };
+        let faint = Tensor3::from_diagonal_element(-1e-310);
+        let (v, eta) = uncapped.viscous_stress(&faint, &Tensor3::zeros());
+        assert!(
+            eta.is_finite() && v.iter().all(|x| x.is_finite()),
+            "{eta} {v}"
+        );
+        let (v, eta) = uncapped.viscous_stress(&faint, &l);
+        assert!(
+            eta.is_finite() && v.iter().all(|x| x.is_finite()),
+            "{eta} {v}"
         );
     }
 }
