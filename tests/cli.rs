@@ -358,8 +358,10 @@ fn resume_without_checkpoint_is_a_clear_error() {
     );
 }
 
-/// A run that goes wrong (a material too soft to hold itself up flows through
-/// the end wall) stops as `diverged` with a diagnosis and its last good frame.
+/// A run that goes wrong (a column released with a lateral stress a thousand
+/// times its weight bursts out over the walls) stops as `diverged` with a
+/// diagnosis and its last good frame. (A material too soft to hold itself
+/// up no longer serves: the tank walls' contact keeps it in the tank.)
 #[test]
 fn diverging_run_stops_with_a_diagnosis_and_the_last_good_frame() {
     let dir = tempfile::tempdir().unwrap();
@@ -370,7 +372,7 @@ fn diverging_run_stops_with_a_diagnosis_and_the_last_good_frame() {
         "--set",
         "resolution.dx=0.01",
         "--set",
-        "material.youngs_modulus=1",
+        "initial_stress.k0=1000",
         "--set",
         "time.end=0.5",
         "--quiet",
