@@ -56,8 +56,8 @@ pub struct Parameters<const D: usize> {
     pub friction: Option<FrictionLaw>,
     /// The pressure of the wall images.
     pub wall_pressure: WallPressure,
-    /// A tank's interior `[0, interior]` (the walls' faces), for the contact.
-    pub tank: Option<Vector<D>>,
+    /// A tank's walls, for the contact.
+    pub tank: Option<contact::Tank<D>>,
     /// Whether isolated particles shed their stress.
     pub relax_isolated: bool,
 }
@@ -77,7 +77,12 @@ impl<const D: usize> Parameters<D> {
             friction: case.boundary.friction,
             wall_pressure: case.boundary.wall_pressure,
             tank: match case.setup() {
-                Setup::Tank { domain, .. } => Some(tank::interior(domain)),
+                Setup::Tank { domain, .. } => Some(contact::Tank::new(
+                    tank::interior(domain),
+                    case.boundary.condition,
+                    case.boundary.side_walls,
+                    case.boundary.friction,
+                )),
                 Setup::Field { .. } => None,
             },
             relax_isolated: case.numerics.relax_isolated_stress,
@@ -255,9 +260,9 @@ impl<const D: usize> Integrator<D> {
         if let Some(site) = &sim.site {
             contact::terrain(&mut self.next, &site.bed, dx, friction);
             self.drop_off_terrain(sim);
-        } else if let Some(interior) = &self.params.tank {
+        } else if let Some(tank) = &self.params.tank {
             let periodic = self.params.period.is_some();
-            contact::tank(&mut self.next, interior, periodic, dx, friction);
+            contact::tank(&mut self.next, tank, periodic, dx);
         }
         self.check(sim)?;
         std::mem::swap(&mut sim.soil.state, &mut self.next);

@@ -489,15 +489,25 @@ impl<const D: usize> Model<'_, D> {
     /// cost nothing more when it is off).
     fn relax_isolated_stress(&self, around: &Neighbourhood<'_, D>, out: &mut [Rate<D>]) {
         let (state, support, h) = (around.state, self.kernel.support(), self.kernel.h());
+        let n = state.x.len();
+        let near = |i: usize, j: usize| {
+            let r2 = (state.x[i] - state.x[j]).norm_squared();
+            r2 > 0.0 && r2 < support * support
+        };
         out.par_iter_mut().enumerate().for_each(|(i, out)| {
-            let mut alone = true;
-            inside(
-                around.soil_cells,
-                &state.x[i],
-                &state.x,
-                support,
-                |_, _, _| alone = false,
-            );
+            // The soil is stored in cell order, so the particles beside i in
+            // memory are mostly beside it in space: try them before the cells.
+            let beside = (i > 0 && near(i, i - 1)) || (i + 1 < n && near(i, i + 1));
+            let mut alone = !beside;
+            if alone {
+                inside(
+                    around.soil_cells,
+                    &state.x[i],
+                    &state.x,
+                    support,
+                    |_, _, _| alone = false,
+                );
+            }
             if alone {
                 let c = self.materials[around.soil.material[i] as usize].sound_speed;
                 out.dsigma = Sym3::from(&(state.sigma[i].tensor() * (-c / h)));

@@ -9,10 +9,12 @@
 //! -min(v.n, 0)`, and, with a friction law, the Coulomb impulse that goes
 //! with it: the tangential velocity loses `mu(|v_t|) Delta v_n`, never more
 //! than it has (`FrictionLaw::slide` with the push `Delta v_n n` over a unit
-//! time). Dense flow never reaches that depth (its lowest particles rest
-//! half a spacing or more above the top boundary layer).
+//! time). A tank wall catches by its own condition (`Catch`): a free-slip
+//! wall keeps the tangential velocity, a no-slip wall takes it out. Dense
+//! flow never reaches that depth (its lowest particles rest half a spacing
+//! or more above the top boundary layer).
 
-use super::FrictionLaw;
+use super::{FrictionLaw, WallCondition};
 use crate::particles::State;
 use crate::space::{Real, Vector};
 use crate::terrain::bed::Bed;
@@ -37,26 +39,88 @@ pub fn terrain<const D: usize>(
                 return;
             }
             x[up] = floor;
-            catch(v, &normal(bed, x, step), friction);
+            let rule = friction.map_or(Catch::Slip, |law| Catch::Friction(*law));
+            rule.catch(v, &normal(bed, x, step));
         });
 }
 
+/// The walls of a tank for the contact: the interior `[0, interior]` between
+/// the wall faces, and how the walls normal to each axis catch a particle
+/// (the end walls along x, the side walls along y in 3D, the floor).
+#[derive(Clone, Debug)]
+pub struct Tank<const D: usize> {
+    pub interior: Vector<D>,
+    pub walls: [Catch; D],
+}
+
+impl<const D: usize> Tank<D> {
+    /// The tank of `interior` whose floor and end walls have `condition`
+    /// and whose side walls (3D) have `side_walls`, `friction` the law of
+    /// the friction walls.
+    pub fn new(
+        interior: Vector<D>,
+        condition: WallCondition,
+        side_walls: Option<WallCondition>,
+        friction: Option<FrictionLaw>,
+    ) -> Self {
+        let walls = std::array::from_fn(|a| {
+            let c = match side_walls {
+                Some(side) if D == 3 && a == 1 => side,
+                _ => condition,
+            };
+            Catch::of(c, friction)
+        });
+        Self { interior, walls }
+    }
+}
+
+/// What a wall does to the velocity along it of a particle it catches.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Catch {
+    /// Kept: a free-slip wall, or terrain without a friction law.
+    Slip,
+    /// Reduced by the Coulomb impulse of the law: a friction wall, the terrain.
+    Friction(FrictionLaw),
+    /// Taken out: a no-slip wall.
+    Stick,
+}
+
+impl Catch {
+    /// The rule of a wall with `condition`, `friction` the friction walls' law.
+    pub fn of(condition: WallCondition, friction: Option<FrictionLaw>) -> Self {
+        match (condition, friction) {
+            (WallCondition::NoSlip, _) => Catch::Stick,
+            (WallCondition::Friction, Some(law)) => Catch::Friction(law),
+            (WallCondition::Friction, None) | (WallCondition::FreeSlip, _) => Catch::Slip,
+        }
+    }
+
+    /// Takes the velocity into the ground (along `-n`, n the outward normal
+    /// of the ground) out of `v`, and the velocity along it by the rule.
+    fn catch<const D: usize>(&self, v: &mut Vector<D>, n: &Vector<D>) {
+        let vn = v.dot(n);
+        if vn >= 0.0 {
+            return;
+        }
+        *v -= n * vn;
+        match self {
+            Catch::Slip => {}
+            Catch::Friction(law) => *v = law.slide(*v, &(n * -vn), 1.0),
+            Catch::Stick => *v = Vector::<D>::zeros(),
+        }
+    }
+}
+
 /// Puts every particle that has gone more than half a spacing through a wall
-/// of the tank `[0, interior]` (open at the top; along a `periodic` x there
-/// are no end walls) back at that depth.
-pub fn tank<const D: usize>(
-    state: &mut State<D>,
-    interior: &Vector<D>,
-    periodic: bool,
-    dx: Real,
-    friction: Option<&FrictionLaw>,
-) {
+/// of the `tank` (open at the top; along a `periodic` x there are no end
+/// walls) back at that depth, caught by that wall's rule.
+pub fn tank<const D: usize>(state: &mut State<D>, tank: &Tank<D>, periodic: bool, dx: Real) {
     let top = D - 1;
     (state.x.par_iter_mut(), state.v.par_iter_mut())
         .into_par_iter()
         .for_each(|(x, v)| {
             for a in (0..D).filter(|&a| a > 0 || !periodic) {
-                let (lo, hi) = (-0.5 * dx, interior[a] + 0.5 * dx);
+                let (lo, hi) = (-0.5 * dx, tank.interior[a] + 0.5 * dx);
                 let inward = if x[a] < lo {
                     x[a] = lo;
                     1.0
@@ -68,21 +132,9 @@ pub fn tank<const D: usize>(
                 };
                 let mut n = Vector::<D>::zeros();
                 n[a] = inward;
-                catch(v, &n, friction);
+                tank.walls[a].catch(v, &n);
             }
         });
-}
-
-/// Takes the velocity into the ground (along `-n`, n the outward normal of
-/// the ground) out of `v`, with the Coulomb impulse of that change.
-fn catch<const D: usize>(v: &mut Vector<D>, n: &Vector<D>, friction: Option<&FrictionLaw>) {
-    let vn = v.dot(n);
-    if vn < 0.0 {
-        *v -= n * vn;
-        if let Some(law) = friction {
-            *v = law.slide(*v, &(n * -vn), 1.0);
-        }
-    }
 }
 
 #[cfg(test)]
@@ -101,17 +153,20 @@ mod tests {
 
     #[test]
     fn tank_contact_puts_particles_back_at_the_first_wall_layer() {
-        let (interior, dx) = (Vector::<2>::new(1.0, 0.5), 0.01);
+        let dx = 0.01;
         let law = FrictionLaw::Coulomb { mu: 0.5 };
+        let friction = WallCondition::Friction;
+        let tank_of = |c| Tank::new(Vector::<2>::new(1.0, 0.5), c, None, Some(law));
+        let rough = tank_of(friction);
         // Through the floor, moving down and along: put back at -dx/2, the
         // downward 2 m/s taken out with 0.5 x 2 m/s of the sliding 3 m/s.
         let mut s = state(Vector::<2>::new(0.3, -0.008), Vector::<2>::new(3.0, -2.0));
-        tank(&mut s, &interior, false, dx, Some(&law));
+        tank(&mut s, &rough, false, dx);
         assert_eq!(s.x[0], Vector::<2>::new(0.3, -0.005));
         assert!((s.v[0] - Vector::<2>::new(2.0, 0.0)).norm() < 1e-12);
         // Beyond the far end wall, moving away from the tank: back, at rest along x.
         let mut s = state(Vector::<2>::new(1.007, 0.1), Vector::<2>::new(1.0, 0.0));
-        tank(&mut s, &interior, false, dx, None);
+        tank(&mut s, &tank_of(WallCondition::FreeSlip), false, dx);
         assert_eq!(s.x[0], Vector::<2>::new(1.005, 0.1));
         assert_eq!(s.v[0], Vector::<2>::zeros());
         // Less than half a spacing in, above the top, or along a periodic x: left alone.
@@ -122,8 +177,43 @@ mod tests {
         ] {
             let x = Vector::<2>::new(x.0, x.1);
             let mut s = state(x, Vector::<2>::new(1.0, -1.0));
-            tank(&mut s, &interior, periodic, dx, Some(&law));
+            tank(&mut s, &rough, periodic, dx);
             assert_eq!((s.x[0], s.v[0]), (x, Vector::<2>::new(1.0, -1.0)));
         }
+    }
+
+    #[test]
+    fn each_tank_wall_catches_by_its_own_condition() {
+        let dx = 0.01;
+        // A 3D tank with no-slip floor and end walls and free-slip side walls.
+        let tank = Tank::new(
+            Vector::<3>::new(1.0, 0.05, 0.5),
+            WallCondition::NoSlip,
+            Some(WallCondition::FreeSlip),
+            None,
+        );
+        assert_eq!(tank.walls, [Catch::Stick, Catch::Slip, Catch::Stick]);
+        let run = |x: (Real, Real, Real), v: (Real, Real, Real)| {
+            let mut s = State {
+                x: vec![Vector::<3>::new(x.0, x.1, x.2)],
+                v: vec![Vector::<3>::new(v.0, v.1, v.2)],
+                rho: vec![1.0],
+                sigma: vec![Default::default()],
+                adps: vec![0.0],
+            };
+            super::tank(&mut s, &tank, false, dx);
+            (s.x[0], s.v[0])
+        };
+        // Through a glass side wall: only the velocity into it goes.
+        let (x, v) = run((0.3, -0.007, 0.2), (1.0, -1.0, 0.5));
+        assert_eq!(x, Vector::<3>::new(0.3, -0.005, 0.2));
+        assert_eq!(v, Vector::<3>::new(1.0, 0.0, 0.5));
+        // Through the no-slip floor: stopped.
+        let (x, v) = run((0.3, 0.02, -0.006), (1.0, 0.2, -1.0));
+        assert_eq!(x, Vector::<3>::new(0.3, 0.02, -0.005));
+        assert_eq!(v, Vector::<3>::zeros());
+        // Under the floor but leaving it: put back, the velocity kept.
+        let (_, v) = run((0.3, 0.02, -0.006), (1.0, 0.2, 0.3));
+        assert_eq!(v, Vector::<3>::new(1.0, 0.2, 0.3));
     }
 }
