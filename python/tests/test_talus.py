@@ -104,7 +104,13 @@ def test_views_see_the_state_change_and_check_writes():
 
 
 def test_ctrl_c_stops_at_the_end_of_a_step():
+    # The child restores Python's SIGINT handler: started from a job that
+    # ignores SIGINT (a background job of a non-interactive shell), it would
+    # inherit the ignore, Python would install no handler, and the run would
+    # never see the signal.
     script = (
+        "import signal\n"
+        "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
         "import talus\n"
         f"sim = talus.Case.load({str(BUI)!r}, {{'resolution.dx': 0.01}}).simulation()\n"
         "print('started', flush=True)\n"
@@ -119,8 +125,8 @@ def test_ctrl_c_stops_at_the_end_of_a_step():
     p = subprocess.Popen(["python3", "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert p.stdout.readline().strip() == "started"
     time.sleep(1.5)
-    # A signal can be missed while the run starts: send it again until the
-    # process ends (at most five times).
+    # Send it again until the process ends (at most five times), should one
+    # be missed.
     for _ in range(5):
         p.send_signal(signal.SIGINT)
         try:
