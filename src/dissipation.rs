@@ -116,36 +116,89 @@ impl Viscosity {
         }
     }
 
-    /// `Pi_ij` of the pair (zero where the form does not act), for
-    /// `vx = v_ij.x_ij`, `r2 = r^2`, the mean density `2 rho_ij = rho_i + rho_j`
-    /// given as `rho_sum`, and dimension D.
+    /// Whether the form acts on a pair with `vx = v_ij.x_ij` (the artificial
+    /// viscosity on approaching pairs only).
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    pub fn pi<const D: usize>(
+    pub fn acts_on(self, vx: Real) -> bool {
+        self == Viscosity::Constant || vx < 0.0
+    }
+
+    /// The constants of the pair terms between materials `mi` and `mj` at
+    /// smoothing length h, in dimension D.
+    pub fn pair<const D: usize>(
         self,
         mi: &DruckerPrager,
         mj: &DruckerPrager,
-        vx: Real,
-        r2: Real,
-        rho_sum: Real,
         h: Real,
-    ) -> Real {
-        match self {
-            Viscosity::Artificial if vx < 0.0 => {
-                // -alpha c h mu with the pair means, one division.
+    ) -> MaterialPair {
+        let viscosity = match self {
+            // -2 alpha_ij c_ij h with the pair means (rho_sum = 2 rho_ij).
+            Viscosity::Artificial => {
                 -(mi.viscosity_alpha + mj.viscosity_alpha)
                     * (mi.sound_speed + mj.sound_speed)
                     * h
-                    * vx
-                    / (2.0 * (r2 + 0.01 * h * h) * rho_sum)
+                    * 0.5
             }
-            Viscosity::Artificial => 0.0,
+            // alpha c h -> 2 (D+2) nu_ij = (D+2)(nu_i + nu_j), times 2 likewise.
             Viscosity::Constant => {
-                // alpha c h -> 2 (D+2) nu_ij = (D+2)(nu_i + nu_j); rho_ij = rho_sum/2.
-                -2.0 * (D as Real + 2.0) * (mi.kinematic_viscosity + mj.kinematic_viscosity) * vx
-                    / ((r2 + 0.01 * h * h) * rho_sum)
+                -2.0 * (D as Real + 2.0) * (mi.kinematic_viscosity + mj.kinematic_viscosity)
             }
+        };
+        MaterialPair {
+            viscosity,
+            sound_speed: 0.5 * (mi.sound_speed + mj.sound_speed),
         }
+    }
+}
+
+/// What the pair terms of two materials share, worked out once per
+/// evaluation (`MaterialPairs`) rather than once per pair: looking up both
+/// materials and combining their constants per pair cost 7 % of the Bui
+/// case's instructions per step (callgrind, dx 2.5 mm; the sums are bit for
+/// bit the same).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MaterialPair {
+    /// `k` of `Pi_ij = k v_ij.x_ij / ((r^2 + 0.01 h^2)(rho_i + rho_j))`.
+    pub viscosity: Real,
+    /// The mean sound speed `c_ij`.
+    pub sound_speed: Real,
+}
+
+impl MaterialPair {
+    /// `Pi_ij` of a pair the form acts on (`Viscosity::acts_on`), for
+    /// `vx = v_ij.x_ij`, `r2 = r^2`, `rho_sum = rho_i + rho_j` and
+    /// `softening = 0.01 h^2`.
+    #[inline(always)]
+    pub fn pi(&self, vx: Real, r2: Real, rho_sum: Real, softening: Real) -> Real {
+        self.viscosity * vx / ((r2 + softening) * rho_sum)
+    }
+}
+
+/// The `MaterialPair` of every two of a case's materials, and the
+/// viscosity's softening `0.01 h^2`.
+#[derive(Clone, Debug, Default)]
+pub struct MaterialPairs {
+    materials: usize,
+    table: Vec<MaterialPair>,
+    pub softening: Real,
+}
+
+impl MaterialPairs {
+    /// Refills the table for `materials` (no allocation once it has grown).
+    pub fn fill<const D: usize>(&mut self, materials: &[DruckerPrager], form: Viscosity, h: Real) {
+        self.materials = materials.len();
+        self.table.clear();
+        for mi in materials {
+            self.table
+                .extend(materials.iter().map(|mj| form.pair::<D>(mi, mj, h)));
+        }
+        self.softening = 0.01 * h * h;
+    }
+
+    /// The pair of materials `a` and `b`.
+    #[inline(always)]
+    pub fn get(&self, a: u16, b: u16) -> &MaterialPair {
+        &self.table[a as usize * self.materials + b as usize]
     }
 }
 
@@ -166,14 +219,7 @@ impl RiemannPairs {
 /// wall's normal (`boundary::wall_jump`). Which pairs take it is
 /// `RiemannPairs::act_on`.
 #[inline(always)]
-pub fn riemann_jump(
-    mi: &DruckerPrager,
-    mj: &DruckerPrager,
-    rho: Real,
-    u: Real,
-    limiter: Real,
-) -> Real {
-    let c = 0.5 * (mi.sound_speed + mj.sound_speed);
+pub fn riemann_jump(c: Real, rho: Real, u: Real, limiter: Real) -> Real {
     -rho * c * u * (limiter * u.abs() / c).min(1.0)
 }
 
@@ -206,8 +252,13 @@ mod tests {
         let form = Viscosity::of(&[m]);
         assert_eq!(form, Viscosity::Artificial);
         let (r2, rho_sum, h) = (1e-6, 4000.0, 1.2e-3);
-        assert!(form.pi::<2>(&m, &m, -1e-4, r2, rho_sum, h) > 0.0);
-        assert_eq!(form.pi::<2>(&m, &m, 1e-4, r2, rho_sum, h), 0.0);
+        assert!(form.acts_on(-1e-4) && !form.acts_on(1e-4));
+        let pair = form.pair::<2>(&m, &m, h);
+        assert!(pair.pi(-1e-4, r2, rho_sum, 0.01 * h * h) > 0.0);
+        // -alpha c h v.x / (rho_ij (r^2 + 0.01 h^2)).
+        let expected = 0.1 * m.sound_speed * h * 1e-4 / (2000.0 * (r2 + 0.01 * h * h));
+        let pi = pair.pi(-1e-4, r2, rho_sum, 0.01 * h * h);
+        assert!((pi - expected).abs() < 1e-12 * expected);
     }
 
     #[test]
@@ -216,8 +267,10 @@ mod tests {
         let form = Viscosity::of(&[m]);
         assert_eq!(form, Viscosity::Constant);
         let (r2, rho_sum) = (1e-6, 4000.0);
-        let approach = form.pi::<2>(&m, &m, -1e-4, r2, rho_sum, 1e-9);
-        let separate = form.pi::<2>(&m, &m, 1e-4, r2, rho_sum, 1e-9);
+        assert!(form.acts_on(-1e-4) && form.acts_on(1e-4));
+        let pair = form.pair::<2>(&m, &m, 1e-9);
+        let approach = pair.pi(-1e-4, r2, rho_sum, 1e-20);
+        let separate = pair.pi(1e-4, r2, rho_sum, 1e-20);
         assert!(approach > 0.0 && separate < 0.0);
         assert!((approach + separate).abs() < 1e-15 * approach);
         // 2 (D+2) nu v.x / (rho r^2), with the small h term negligible.
@@ -226,16 +279,37 @@ mod tests {
     }
 
     #[test]
+    fn the_table_holds_each_pair_of_materials_either_way_round() {
+        let (a, b) = (material(Some(0.1), None), material(Some(0.3), None));
+        let b = DruckerPrager {
+            sound_speed: 2.0 * b.sound_speed,
+            ..b
+        };
+        let mut pairs = MaterialPairs::default();
+        let h = 1e-3;
+        pairs.fill::<3>(&[a, b], Viscosity::Artificial, h);
+        assert_eq!(*pairs.get(0, 1), Viscosity::Artificial.pair::<3>(&a, &b, h));
+        assert_eq!(pairs.get(0, 1), pairs.get(1, 0));
+        assert_ne!(pairs.get(0, 0), pairs.get(1, 1));
+        // -2 alpha_ij c_ij h (rho_sum = 2 rho_ij), with the pair means.
+        let (alpha, c) = (0.2, 0.5 * (a.sound_speed + b.sound_speed));
+        let k = pairs.get(1, 0).viscosity;
+        assert!((k + 2.0 * alpha * c * h).abs() < 1e-12 * k.abs());
+        assert_eq!(pairs.get(1, 0).sound_speed, c);
+        assert_eq!(pairs.softening, 0.01 * h * h);
+    }
+
+    #[test]
     fn riemann_jump_is_quadratic_when_slow_and_acoustic_when_fast() {
         let m = material(Some(0.0), None);
         let (rho, c) = (2000.0, m.sound_speed);
         let slow = 0.01 * c / 20.0;
         // Separating at u: p_d = -rho c u (20 u/c) = -20 rho u^2.
-        let p = riemann_jump(&m, &m, rho, slow, 20.0);
+        let p = riemann_jump(c, rho, slow, 20.0);
         assert!((p + 20.0 * rho * slow * slow).abs() < 1e-12 * p.abs());
         // Approaching fast: the full acoustic impedance, p_d = rho c |u|.
         let fast = 2.0 * c / 20.0;
-        let p = riemann_jump(&m, &m, rho, -fast, 20.0);
+        let p = riemann_jump(c, rho, -fast, 20.0);
         assert!((p - rho * c * fast).abs() < 1e-12 * p);
         // Separating pairs only: approach is left to the stress.
         assert!(RiemannPairs::All.act_on(-fast) && RiemannPairs::All.act_on(slow));

@@ -15,7 +15,7 @@
 //! Wall neighbours enter as images of the soil particle (`boundary`).
 
 use crate::boundary::{self, WallPressure, Walls};
-use crate::dissipation::{Dissipation, Viscosity, riemann_jump};
+use crate::dissipation::{Dissipation, MaterialPairs, Viscosity, riemann_jump};
 use crate::kernel::Kernel;
 use crate::material::DruckerPrager;
 use crate::neighbours::{CellList, inside};
@@ -99,6 +99,7 @@ const MAYBE_ART: u32 = u32::MAX - 1;
 /// equation up to round-off.
 struct Sums<'a, 'm, const D: usize> {
     model: &'a Model<'m, D>,
+    pairs: &'a MaterialPairs,
     me: Side<D>,
     my_art: Option<&'a Matrix<D>>,
     drho: Real,
@@ -215,6 +216,8 @@ pub struct Buffers<const D: usize> {
     viscous: Vec<(Matrix<D>, Real)>,
     /// The largest kinematic viscosity of the last evaluation, m^2/s.
     pub max_kinematic_viscosity: Real,
+    /// The constants of every two materials' pair terms.
+    pairs: MaterialPairs,
 }
 
 /// The particles around a soil particle: the soil (its masses and
@@ -293,18 +296,10 @@ impl<const D: usize> Model<'_, D> {
             sums.stress_force -= grad * (j.volume * p);
         }
         let vx = vij.dot(xij);
-        let materials = || {
-            (
-                &self.materials[i.material as usize],
-                &self.materials[j.material as usize],
-            )
-        };
+        let pair = sums.pairs.get(i.material, j.material);
         let viscous = !sums.on_walls || self.dissipation.wall_viscosity;
-        if viscous && (vx < 0.0 || self.viscosity == Viscosity::Constant) {
-            let (mi, mj) = materials();
-            let pi = self
-                .viscosity
-                .pi::<D>(mi, mj, vx, r2, i.rho + j.rho, self.kernel.h());
+        if viscous && self.viscosity.acts_on(vx) {
+            let pi = pair.pi(vx, r2, i.rho + j.rho, sums.pairs.softening);
             sums.acc -= grad * (mass * pi);
         }
         let d = &self.dissipation;
@@ -313,9 +308,8 @@ impl<const D: usize> Model<'_, D> {
             let n = &sums.wall_normal;
             sums.acc += boundary::wall_jump(d, mi, &i.v, i.rho, n, j.volume, dw);
         } else if d.riemann && d.riemann_pairs.act_on(vx) {
-            let (mi, mj) = materials();
             let rho = 0.5 * (i.rho + j.rho);
-            let p = riemann_jump(mi, mj, rho, vx / r, d.riemann_limiter);
+            let p = riemann_jump(pair.sound_speed, rho, vx / r, d.riemann_limiter);
             sums.acc -= grad * (mass * p / (i.rho * j.rho));
         }
         if sums.my_art.is_some() || art_j.is_some() {
@@ -432,6 +426,9 @@ impl<const D: usize> Model<'_, D> {
         } else {
             0.0
         };
+        let h = self.kernel.h();
+        buffers.pairs.fill::<D>(self.materials, self.viscosity, h);
+        let pairs = &buffers.pairs;
         let gathered = Gathered {
             sides: &buffers.sides,
             arts: &buffers.arts,
@@ -442,6 +439,7 @@ impl<const D: usize> Model<'_, D> {
             let me = gathered.sides[i];
             let mut sums = Sums {
                 model: self,
+                pairs,
                 me,
                 my_art: gathered.arts.get(me.art as usize),
                 drho: 0.0,

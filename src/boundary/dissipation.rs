@@ -35,6 +35,7 @@ pub(crate) fn wall_jump<const D: usize>(
     if !dissipation.riemann_pairs.act_on(u) {
         return Vector::<D>::zeros();
     }
-    let p = riemann_jump(material, material, rho, u, dissipation.riemann_wall_limiter);
+    let limiter = dissipation.riemann_wall_limiter;
+    let p = riemann_jump(material.sound_speed, rho, u, limiter);
     n * (-wall_volume * p * dw / rho)
 }
