@@ -151,7 +151,8 @@ pub struct Numerics {
     pub kernel: KernelKind,
     #[serde(default)]
     pub artificial_stress: ArtificialStress,
-    /// Drucker-Prager fit; plane_strain in 2D and compression_cone in 3D when absent.
+    /// Drucker-Prager fit (plane_strain, plane_strain_non_associated,
+    /// compression_cone); plane_strain in 2D and compression_cone in 3D when absent.
     #[serde(default)]
     pub dp_fit: Option<DpFit>,
     /// Gravitational acceleration, m/s^2 (along -z on a level floor).
@@ -748,7 +749,8 @@ impl Case {
                 ));
             }
             if let Some(r) = &m.mu_i {
-                let mu_s = MuI::new(r, fit.constants(m.friction_angle, 0.0).0).mu_s;
+                let mu_s =
+                    MuI::new(r, fit.constants(m.friction_angle, m.dilatancy_angle, 0.0).0).mu_s;
                 if r.mu_2 <= mu_s {
                     return Err(format!(
                         "key `{prefix}.mu_i.mu_2` = {}: expected more than mu_s = 3 alpha_phi = {mu_s:.4}, \

@@ -20,8 +20,17 @@ use std::borrow::Cow;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DpFit {
-    /// `alpha = tan(phi)/sqrt(9 + 12 tan^2 phi)`, `k_c = 3c/sqrt(9 + 12 tan^2 phi)`.
+    /// `alpha = tan(phi)/sqrt(9 + 12 tan^2 phi)`, `k_c = 3c/sqrt(9 + 12 tan^2 phi)`:
+    /// Mohr-Coulomb in plane strain for associated flow (the paper's, Bui
+    /// et al.'s).
     PlaneStrain,
+    /// Mohr-Coulomb in plane strain for the flow rule's dilatancy angle psi:
+    /// `alpha = sin(phi) S / (3 (3 + sin phi sin psi))`,
+    /// `k_c = c cos(phi) S / (3 + sin phi sin psi)`, `S = sqrt(9 + 3 sin^2 psi)`
+    /// (at steady plastic flow `deps_zz^p = 0` asks `s_zz = -2 alpha_psi
+    /// sqrt(J2)`; docs/validation.md). `PlaneStrain` at psi = phi;
+    /// `sin(phi)/3`, `c cos(phi)` for a non-dilatant material.
+    PlaneStrainNonAssociated,
     /// `alpha = 2 sin(phi)/(sqrt(3)(3 - sin phi))`, `k_c = 6 c cos(phi)/(sqrt(3)(3 - sin phi))`.
     CompressionCone,
 }
@@ -37,13 +46,21 @@ impl DpFit {
         }
     }
 
-    /// `(alpha, k_c)` for friction (or dilatancy) angle `angle_deg` and cohesion `c`.
-    pub fn constants(self, angle_deg: Real, c: Real) -> (Real, Real) {
+    /// `(alpha, k_c)` for friction (or dilatancy) angle `angle_deg`, the
+    /// flow rule's dilatancy angle `dilatancy_deg` and cohesion `c`. The
+    /// potential's `alpha_psi` is `constants(psi, psi, 0).0`.
+    pub fn constants(self, angle_deg: Real, dilatancy_deg: Real, c: Real) -> (Real, Real) {
         let a = angle_deg.to_radians();
         match self {
             DpFit::PlaneStrain => {
                 let d = (9.0 + 12.0 * a.tan().powi(2)).sqrt();
                 (a.tan() / d, 3.0 * c / d)
+            }
+            DpFit::PlaneStrainNonAssociated => {
+                let (sin_phi, sin_psi) = (a.sin(), dilatancy_deg.to_radians().sin());
+                let s = (9.0 + 3.0 * sin_psi * sin_psi).sqrt();
+                let d = 3.0 + sin_phi * sin_psi;
+                (sin_phi * s / (3.0 * d), c * a.cos() * s / d)
             }
             DpFit::CompressionCone => {
                 let d = 3.0_f64.sqrt() * (3.0 - a.sin());
@@ -112,16 +129,18 @@ pub struct DruckerPrager {
     /// The constant kinematic viscosity nu, m^2/s (0 with alpha).
     pub kinematic_viscosity: Real,
     pub mu_i: Option<MuI>,
-    /// With a velocity-weakening friction: the law, and what refits the cone.
-    pub friction_law: Option<(FrictionLaw, DpFit, Real)>,
+    /// With a velocity-weakening friction: the law, and what refits the
+    /// cone (the fit, the cohesion and the dilatancy angle).
+    pub friction_law: Option<(FrictionLaw, DpFit, Real, Real)>,
 }
 
 impl DruckerPrager {
     pub fn new(p: &MaterialParams, fit: DpFit) -> Self {
         let bulk = p.youngs_modulus / (3.0 * (1.0 - 2.0 * p.poisson_ratio));
         let shear = p.youngs_modulus / (2.0 * (1.0 + p.poisson_ratio));
-        let (alpha_phi, k_c) = fit.constants(p.friction_angle, p.cohesion);
-        let (alpha_psi, _) = fit.constants(p.dilatancy_angle, 0.0);
+        let psi = p.dilatancy_angle;
+        let (alpha_phi, k_c) = fit.constants(p.friction_angle, psi, p.cohesion);
+        let (alpha_psi, _) = fit.constants(psi, psi, 0.0);
         Self {
             density: p.density,
             bulk,
@@ -133,7 +152,9 @@ impl DruckerPrager {
             viscosity_alpha: p.viscosity_alpha.unwrap_or(0.0),
             kinematic_viscosity: p.kinematic_viscosity.unwrap_or(0.0),
             mu_i: p.mu_i.as_ref().map(|m| MuI::new(m, alpha_phi)),
-            friction_law: p.friction_law.map(|law| (law, fit, p.cohesion)),
+            friction_law: p
+                .friction_law
+                .map(|law| (law, fit, p.cohesion, p.dilatancy_angle)),
         }
     }
 
@@ -143,9 +164,9 @@ impl DruckerPrager {
     pub fn at_speed(&self, speed: Real) -> Cow<'_, DruckerPrager> {
         match self.friction_law {
             None => Cow::Borrowed(self),
-            Some((law, fit, cohesion)) => {
+            Some((law, fit, cohesion, psi)) => {
                 let phi = law.mu(speed).atan().to_degrees();
-                let (alpha_phi, k_c) = fit.constants(phi, cohesion);
+                let (alpha_phi, k_c) = fit.constants(phi, psi, cohesion);
                 Cow::Owned(DruckerPrager {
                     alpha_phi,
                     k_c,
@@ -227,35 +248,108 @@ pub fn invariants(sigma: &Tensor3) -> (Real, Tensor3, Real) {
 mod tests {
     use super::*;
 
+    fn sand_params() -> MaterialParams {
+        MaterialParams {
+            density: 2080.0,
+            youngs_modulus: 0.7e6,
+            poisson_ratio: 0.3,
+            friction_angle: 19.8,
+            cohesion: 0.0,
+            dilatancy_angle: 0.0,
+            viscosity_alpha: Some(0.1),
+            kinematic_viscosity: None,
+            mu_i: None,
+            friction_law: None,
+        }
+    }
+
     fn sand() -> DruckerPrager {
-        DruckerPrager::new(
-            &MaterialParams {
-                density: 2080.0,
-                youngs_modulus: 0.7e6,
-                poisson_ratio: 0.3,
-                friction_angle: 19.8,
-                cohesion: 0.0,
-                dilatancy_angle: 0.0,
-                viscosity_alpha: Some(0.1),
-                kinematic_viscosity: None,
-                mu_i: None,
-                friction_law: None,
-            },
-            DpFit::PlaneStrain,
-        )
+        DruckerPrager::new(&sand_params(), DpFit::PlaneStrain)
     }
 
     #[test]
     fn fits_match_their_formulas() {
-        let (a, k) = DpFit::PlaneStrain.constants(30.0, 1000.0);
+        let (a, k) = DpFit::PlaneStrain.constants(30.0, 0.0, 1000.0);
         let t = 30f64.to_radians().tan();
         assert!((a - t / (9.0 + 12.0 * t * t).sqrt()).abs() < 1e-15);
         assert!((k - 3000.0 / (9.0 + 12.0 * t * t).sqrt()).abs() < 1e-12);
-        let (a, k) = DpFit::CompressionCone.constants(30.0, 1000.0);
+        let (a, k) = DpFit::CompressionCone.constants(30.0, 0.0, 1000.0);
         assert!((a - 2.0 * 0.5 / (3f64.sqrt() * 2.5)).abs() < 1e-15);
         assert!((k - 6000.0 * 30f64.to_radians().cos() / (3f64.sqrt() * 2.5)).abs() < 1e-10);
         let m = sand();
         assert!((m.sound_speed - ((4.0 * m.shear / 3.0 + m.bulk) / 2080.0).sqrt()).abs() < 1e-12);
+    }
+
+    /// The non-associated plane-strain fit: the paper's at psi = phi,
+    /// `sin phi / 3` and `c cos phi` at psi = 0, and in between a cone
+    /// through the Mohr-Coulomb failure state of plane-strain flow
+    /// (`s_zz = -2 alpha_psi sqrt(J2)`, `sqrt(J2) = tau/sqrt(1 - 3 alpha_psi^2)`).
+    #[test]
+    fn the_non_associated_plane_strain_fit_meets_mohr_coulomb() {
+        let fit = DpFit::PlaneStrainNonAssociated;
+        for phi in [19.8, 30.0, 41.0] {
+            let (a, k) = fit.constants(phi, phi, 1000.0);
+            let (a0, k0) = DpFit::PlaneStrain.constants(phi, phi, 1000.0);
+            assert!(
+                (a - a0).abs() < 1e-15 && (k - k0).abs() < 1e-10,
+                "phi {phi}"
+            );
+            let (a, k) = fit.constants(phi, 0.0, 1000.0);
+            let r = Real::to_radians(phi);
+            assert!((a - r.sin() / 3.0).abs() < 1e-15 && (k - 1000.0 * r.cos()).abs() < 1e-10);
+            for psi in [0.0, 5.0, 0.5 * phi, phi] {
+                let (a, k) = fit.constants(phi, psi, 1000.0);
+                let (a_psi, _) = fit.constants(psi, psi, 0.0);
+                // Mohr-Coulomb failure at in-plane mean stress sigma_m = -5 kPa.
+                let sigma_m = -5000.0;
+                let tau = -sigma_m * r.sin() + 1000.0 * r.cos();
+                let sqrt_j2 = tau / (1.0 - 3.0 * a_psi * a_psi).sqrt();
+                let i1 = 3.0 * sigma_m - 3.0 * a_psi * sqrt_j2;
+                let f = sqrt_j2 + a * i1 - k;
+                assert!(f.abs() < 1e-9 * tau, "phi {phi}, psi {psi}: f = {f}");
+            }
+        }
+    }
+
+    /// Steady plane-strain simple shear of a non-dilatant, cohesionless
+    /// material: the in-plane Mohr circle ends on the Mohr-Coulomb line,
+    /// `tau/(-sigma_m) = sin phi`, with the non-associated fit; with the
+    /// paper's fit it ends at `3 alpha = 0.332`, 1.9 % weaker, at 19.8 deg.
+    #[test]
+    fn steady_plane_strain_shear_reaches_mohr_coulomb_with_the_flow_rules_fit() {
+        let ratio = |fit: DpFit| {
+            let m = DruckerPrager::new(
+                &MaterialParams {
+                    cohesion: 0.0,
+                    dilatancy_angle: 0.0,
+                    ..sand_params()
+                },
+                fit,
+            );
+            let mut sigma = Tensor3::identity() * -1000.0;
+            let mut l = Tensor3::zeros();
+            l[(0, 1)] = 1.0;
+            let dt = 1e-6;
+            for _ in 0..20_000 {
+                let (rate, _) = m.stress_rate(&sigma, &l);
+                sigma = m.admissible(&(sigma + rate * dt));
+            }
+            let sigma_m = 0.5 * (sigma[(0, 0)] + sigma[(1, 1)]);
+            let tau =
+                (0.25 * (sigma[(0, 0)] - sigma[(1, 1)]).powi(2) + sigma[(0, 1)].powi(2)).sqrt();
+            tau / -sigma_m
+        };
+        let sin_phi = Real::to_radians(19.8).sin();
+        let flow = ratio(DpFit::PlaneStrainNonAssociated);
+        assert!(
+            (flow / sin_phi - 1.0).abs() < 2e-3,
+            "{flow} against {sin_phi}"
+        );
+        let paper = ratio(DpFit::PlaneStrain);
+        assert!(
+            (paper / sin_phi - 1.0) < -0.015,
+            "{paper} against {sin_phi}"
+        );
     }
 
     #[test]
