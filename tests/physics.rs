@@ -343,7 +343,7 @@ fn stages_change_the_material_at_their_time() {
         }
     }
     integrator.step(&mut sim).unwrap();
-    let (alpha, k_c) = talus::material::DpFit::PlaneStrain.constants(10.0, 500.0);
+    let (alpha, k_c) = talus::material::DpFit::PlaneStrain.constants(10.0, 0.0, 500.0);
     assert!(hit, "no step ended at the stage time");
     assert_eq!(sim.materials[0].alpha_phi, alpha);
     assert_eq!(sim.materials[0].k_c, k_c);
