@@ -313,7 +313,7 @@ mod tests {
 
     /// Steady plane-strain simple shear of a non-dilatant, cohesionless
     /// material: the in-plane Mohr circle ends on the Mohr-Coulomb line,
-    /// `tau/(-sigma_m) = sin phi`, with the non-associated fit; with the
+    /// `tau/(-sigma_m) = sin phi` (to round-off) with the non-associated fit; with the
     /// paper's fit it ends at `3 alpha = 0.332`, 1.9 % weaker, at 19.8 deg.
     #[test]
     fn steady_plane_strain_shear_reaches_mohr_coulomb_with_the_flow_rules_fit() {
