@@ -342,7 +342,7 @@ mod tests {
         let sin_phi = Real::to_radians(19.8).sin();
         let flow = ratio(DpFit::PlaneStrainNonAssociated);
         assert!(
-            (flow / sin_phi - 1.0).abs() < 2e-3,
+            (flow / sin_phi - 1.0).abs() < 1e-6,
             "{flow} against {sin_phi}"
         );
         let paper = ratio(DpFit::PlaneStrain);
