@@ -145,11 +145,16 @@ pub fn yigong_size(boundary: usize) -> Case {
     block(70_000, 16.0, YIGONG, &tank)
 }
 
-/// The shipped Bui et al. 2008 case at spacing `dx`.
+/// The shipped Bui et al. 2008 case at spacing `dx`, without its measured
+/// deposit: the bench needs only its physics, and so runs in any directory
+/// (the deposit's files lie beside the case in the checkout).
 pub fn bui2008(dx: Real) -> Case {
-    let text = include_str!("../cases/bui2008.toml");
+    let mut table: toml::Table = include_str!("../cases/bui2008.toml")
+        .parse()
+        .expect("the shipped case is TOML");
+    table.remove("reference");
     Case::parse(
-        text,
+        &table.to_string(),
         "cases/bui2008.toml",
         Path::new("cases"),
         &[format!("resolution.dx={dx}")],

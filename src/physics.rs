@@ -1,7 +1,7 @@
-//! The SPH pair sums (docs/PHYSICS.md sections 1, 4, 5, 7; paper Eq. 12-18), in one
-//! pass over each soil particle's neighbours, two with mu(I) (gather: each
-//! particle writes only its own rates, so results do not depend on the
-//! thread count).
+//! The SPH pair sums (docs/PHYSICS.md sections 1, 4, 5, 7; paper Eq. 12-18): one
+//! pass over the pairs of soil particles, each pair once and added to both
+//! (`neighbours::CellList::for_each_pair`, whose order does not depend on the
+//! thread count), two with mu(I); then each particle's wall neighbours.
 //!
 //! - Continuity: `drho_i/dt = sum_j m_j v_ij . grad_i W_ij`.
 //! - Velocity gradient: `L_i = sum_j (m_j/rho_j) (v_j - v_i) (x) grad_i W_ij`.
@@ -18,7 +18,7 @@ use crate::boundary::{self, WallPressure, Walls};
 use crate::dissipation::{Dissipation, MaterialPairs, Viscosity, riemann_jump};
 use crate::kernel::Kernel;
 use crate::material::DruckerPrager;
-use crate::neighbours::{CellList, inside};
+use crate::neighbours::CellList;
 use crate::pair::{PairSum, Side};
 use crate::particles::{Soil, State};
 use crate::space::{Matrix, Real, Sym3, Tensor3, Vector, embed, in_plane, symmetric_eigen};
@@ -97,27 +97,64 @@ const MAYBE_ART: u32 = u32::MAX - 1;
 /// (sigma_i sum_j V_j grad W + sum_j V_j sigma_j grad W)/rho_i` (`V_j =
 /// m_j/rho_j`): two vector sums instead of a tensor per pair, the same
 /// equation up to round-off.
-struct Sums<'a, 'm, const D: usize> {
-    model: &'a Model<'m, D>,
-    pairs: &'a MaterialPairs,
-    me: Side<D>,
-    my_art: Option<&'a Matrix<D>>,
+#[derive(Clone, Copy)]
+struct PairSums<const D: usize> {
     drho: Real,
     grad_v: Matrix<D>,
     /// `sum_j V_j grad_i W_ij`.
     volume_gradient: Vector<D>,
     /// `sum_j V_j sigma_j grad_i W_ij`.
     stress_force: Vector<D>,
-    /// The viscosity and artificial-stress terms of the acceleration.
+    /// The viscosity, pressure-jump and artificial-stress terms of the acceleration.
     acc: Vector<D>,
+    /// How many neighbours were added.
+    neighbours: u32,
+}
+
+impl<const D: usize> Default for PairSums<D> {
+    fn default() -> Self {
+        Self {
+            drho: 0.0,
+            grad_v: Matrix::<D>::zeros(),
+            volume_gradient: Vector::<D>::zeros(),
+            stress_force: Vector::<D>::zeros(),
+            acc: Vector::<D>::zeros(),
+            neighbours: 0,
+        }
+    }
+}
+
+impl<const D: usize> PairSums<D> {
+    /// Adds neighbour j, with `grad = grad_i W_ij`, `v_ij = v_i - v_j` and
+    /// `a_ij` the dissipation and artificial stress per unit mass of j
+    /// (`dv_i/dt += m_j a_ij`). Pair ij adds to j what it adds to i with
+    /// `grad`, `v_ij` and `a_ij` reversed.
+    #[inline(always)]
+    fn add(&mut self, grad: &Vector<D>, vij: &Vector<D>, j: &Side<D>, a: &Vector<D>) {
+        let mass = j.rho * j.volume;
+        self.drho += mass * vij.dot(grad);
+        self.grad_v += Model::velocity_gradient(vij, j, grad);
+        self.volume_gradient += grad * j.volume;
+        self.stress_force += j.stress_volume * grad;
+        self.acc += a * mass;
+        self.neighbours += 1;
+    }
+}
+
+/// The sums of soil particle i: those of its soil neighbours (the pair
+/// pass), to which its wall neighbours are added.
+struct Sums<'a, 'm, const D: usize> {
+    model: &'a Model<'m, D>,
+    pairs: &'a MaterialPairs,
+    me: Side<D>,
+    my_art: Option<&'a Matrix<D>>,
+    sums: PairSums<D>,
     /// The acceleration before the wall neighbours were added.
     before_walls: Vector<D>,
     /// The sum of the normals of the friction walls in the support.
     friction_normal: Vector<D>,
     /// Whether the walls' push is wanted (a case with friction walls).
     friction: bool,
-    /// Whether the wall neighbours are being added.
-    on_walls: bool,
     /// The normal of the wall neighbour being added.
     wall_normal: Vector<D>,
 }
@@ -125,9 +162,8 @@ struct Sums<'a, 'm, const D: usize> {
 impl<const D: usize> Sums<'_, '_, D> {
     /// The acceleration, gravity aside.
     fn acceleration(&self) -> Vector<D> {
-        let me = &self.me;
-        (me.stress_volume * self.volume_gradient / me.volume + self.stress_force) / me.rho
-            + self.acc
+        let (me, s) = (&self.me, &self.sums);
+        (me.stress_volume * s.volume_gradient / me.volume + s.stress_force) / me.rho + s.acc
     }
 
     /// The push `N n` of the friction walls (`boundary::friction::push`).
@@ -139,11 +175,10 @@ impl<const D: usize> Sums<'_, '_, D> {
 impl<const D: usize> PairSum<D> for Sums<'_, '_, D> {
     #[inline(always)]
     fn add(&mut self, xij: &Vector<D>, r2: Real, j: &Side<D>, art_j: Option<&Matrix<D>>) {
-        self.model.interact(xij, r2, j, art_j, self);
+        self.model.wall_pair(xij, r2, j, art_j, self);
     }
 
     fn begin_walls(&mut self) {
-        self.on_walls = true;
         if self.friction {
             self.before_walls = self.acceleration();
         }
@@ -159,7 +194,7 @@ impl<const D: usize> PairSum<D> for Sums<'_, '_, D> {
     }
 }
 
-/// The velocity gradient of particle i alone (the mu(I) pass).
+/// The velocity gradient of particle i alone (the mu(I) pass's walls).
 struct GradientSum<'a, 'm, const D: usize> {
     model: &'a Model<'m, D>,
     me: Side<D>,
@@ -170,7 +205,7 @@ impl<const D: usize> PairSum<D> for GradientSum<'_, '_, D> {
     #[inline(always)]
     fn add(&mut self, xij: &Vector<D>, r2: Real, j: &Side<D>, _: Option<&Matrix<D>>) {
         let (_, _, grad) = self.model.gradient(xij, r2);
-        self.grad_v += Model::velocity_gradient(&self.me, j, &grad);
+        self.grad_v += Model::velocity_gradient(&(self.me.v - j.v), j, &grad);
     }
 }
 
@@ -205,14 +240,20 @@ fn compressed<const D: usize>(s: &Matrix<D>) -> bool {
     })
 }
 
-/// The buffers of `Model::rates`, kept between calls so that a step allocates nothing.
+/// The buffers of `Model::rates`, kept between calls so that a step allocates
+/// nothing. The per-particle ones are in the soil cell list's order.
 #[derive(Default)]
 pub struct Buffers<const D: usize> {
     sides: Vec<Side<D>>,
+    positions: Vec<Vector<D>>,
+    /// Each particle's sums over its soil neighbours.
+    sums: Vec<PairSums<D>>,
     /// The particles that may carry artificial stress, and their `R`.
     stretched: Vec<u32>,
     arts: Vec<Matrix<D>>,
-    /// mu(I): each particle's viscous stress and kinematic viscosity `eta/rho`.
+    /// mu(I): each particle's velocity gradient over its soil neighbours,
+    /// then its viscous stress and kinematic viscosity `eta/rho`.
+    gradients: Vec<Matrix<D>>,
     viscous: Vec<(Matrix<D>, Real)>,
     /// The largest kinematic viscosity of the last evaluation, m^2/s.
     pub max_kinematic_viscosity: Real,
@@ -232,30 +273,21 @@ pub struct Neighbourhood<'a, const D: usize> {
 }
 
 impl<const D: usize> Neighbourhood<'_, D> {
-    /// Adds every neighbour of soil particle `i` inside the kernel support
-    /// (other soil particles, then the wall images) to `sum`, in a fixed order.
+    /// Adds the image of every wall particle inside the kernel support of
+    /// soil particle `i` (seen as `me`, with artificial stress `my_art`) to
+    /// `sum`, in a fixed order.
     #[inline(always)]
-    fn for_each(&self, i: usize, gathered: &Gathered<'_, D>, sum: &mut impl PairSum<D>) {
-        let Gathered { sides, arts, .. } = *gathered;
-        let support = gathered.support;
-        let me = &sides[i];
-        let my_art = arts.get(me.art as usize);
-        let xi = self.state.x[i];
-        let soil = &self.state.x;
-        inside(self.soil_cells, &xi, soil, support, |j, xij, r2| {
-            let j = &sides[j];
-            sum.add(xij, r2, j, arts.get(j.art as usize))
-        });
-        boundary::add_images(self.walls, self.wall_cells, &xi, me, my_art, support, sum);
+    fn add_walls(
+        &self,
+        i: usize,
+        me: &Side<D>,
+        my_art: Option<&Matrix<D>>,
+        support: Real,
+        sum: &mut impl PairSum<D>,
+    ) {
+        let xi = &self.state.x[i];
+        boundary::add_images(self.walls, self.wall_cells, xi, me, my_art, support, sum);
     }
-}
-
-/// The per-particle data the pair loops read, gathered by the pre-pass.
-#[derive(Clone, Copy)]
-struct Gathered<'a, const D: usize> {
-    sides: &'a [Side<D>],
-    arts: &'a [Matrix<D>],
-    support: Real,
 }
 
 impl<const D: usize> Model<'_, D> {
@@ -269,13 +301,72 @@ impl<const D: usize> Model<'_, D> {
 
     /// Velocity-gradient term `-(m_j/rho_j) v_ij (x) grad_i W_ij` of pair ij.
     #[inline(always)]
-    fn velocity_gradient(i: &Side<D>, j: &Side<D>, grad: &Vector<D>) -> Matrix<D> {
-        -((i.v - j.v) * j.volume) * grad.transpose()
+    fn velocity_gradient(vij: &Vector<D>, j: &Side<D>, grad: &Vector<D>) -> Matrix<D> {
+        -(vij * j.volume) * grad.transpose()
     }
 
-    /// Adds the contribution of neighbour j at `x_ij = x_i - x_j` to i's sums.
+    /// The artificial-stress term `F_ij^n (R_i + R_j) grad_i W_ij` (per unit
+    /// mass of j), where either particle has an `R`.
     #[inline(always)]
-    fn interact(
+    fn artificial_stress_term(
+        &self,
+        r: Real,
+        grad: &Vector<D>,
+        art_i: Option<&Matrix<D>>,
+        art_j: Option<&Matrix<D>>,
+    ) -> Option<Vector<D>> {
+        if art_i.is_none() && art_j.is_none() {
+            return None;
+        }
+        let zero = Matrix::<D>::zeros();
+        let art = art_i.unwrap_or(&zero) + art_j.unwrap_or(&zero);
+        let f = self.kernel.w(r) * self.inv_w_dx;
+        Some(art * grad * f.powf(self.artificial_stress.n))
+    }
+
+    /// Adds pair ij of soil particles, at `x_ij = x_i - x_j`, to the sums of
+    /// both (`PairSums::add`): `a_ij = -(Pi_ij + p_ij/(rho_i rho_j)) grad_i W_ij`
+    /// with the artificial-stress term, `p_ij` the dissipative pressure jump.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn soil_pair(
+        &self,
+        pairs: &MaterialPairs,
+        xij: &Vector<D>,
+        r2: Real,
+        (i, art_i): (&Side<D>, Option<&Matrix<D>>),
+        (j, art_j): (&Side<D>, Option<&Matrix<D>>),
+        sum_i: &mut PairSums<D>,
+        sum_j: &mut PairSums<D>,
+    ) {
+        let (r, _, grad) = self.gradient(xij, r2);
+        let vij = i.v - j.v;
+        let vx = vij.dot(xij);
+        let pair = pairs.get(i.material, j.material);
+        let mut pi = 0.0;
+        if self.viscosity.acts_on(vx) {
+            pi += pair.pi(vx, r2, i.rho + j.rho, pairs.softening);
+        }
+        let d = &self.dissipation;
+        if d.riemann && d.riemann_pairs.act_on(vx) {
+            let rho = 0.5 * (i.rho + j.rho);
+            let p = riemann_jump(pair.sound_speed, rho, vx / r, d.riemann_limiter);
+            pi += p / (i.rho * j.rho);
+        }
+        let mut a = grad * -pi;
+        if let Some(art) = self.artificial_stress_term(r, &grad, art_i, art_j) {
+            a += art;
+        }
+        sum_i.add(&grad, &vij, j, &a);
+        sum_j.add(&-grad, &-vij, i, &-a);
+    }
+
+    /// Adds the wall image j at `x_ij` to soil particle i's sums: the pair
+    /// terms of `soil_pair` with the walls' own (`boundary`): the viscosity
+    /// only with `Dissipation::wall_viscosity`, the wall's pressure jump
+    /// (`boundary::wall_jump`), and the hydrostatic wall pressure.
+    #[inline(always)]
+    fn wall_pair(
         &self,
         xij: &Vector<D>,
         r2: Real,
@@ -286,37 +377,25 @@ impl<const D: usize> Model<'_, D> {
         let i = &sums.me;
         let (r, dw, grad) = self.gradient(xij, r2);
         let vij = i.v - j.v;
-        let mass = j.rho * j.volume;
-        sums.drho += mass * vij.dot(&grad);
-        sums.grad_v += Self::velocity_gradient(i, j, &grad);
-        sums.volume_gradient += grad * j.volume;
-        sums.stress_force += j.stress_volume * grad;
-        if sums.on_walls && self.wall_pressure == WallPressure::Hydrostatic {
-            let p = boundary::hydrostatic_pressure(i.rho, &self.gravity, xij);
-            sums.stress_force -= grad * (j.volume * p);
-        }
-        let vx = vij.dot(xij);
-        let pair = sums.pairs.get(i.material, j.material);
-        let viscous = !sums.on_walls || self.dissipation.wall_viscosity;
-        if viscous && self.viscosity.acts_on(vx) {
-            let pi = pair.pi(vx, r2, i.rho + j.rho, sums.pairs.softening);
-            sums.acc -= grad * (mass * pi);
-        }
         let d = &self.dissipation;
-        if d.riemann && sums.on_walls {
+        let mut a = Vector::<D>::zeros();
+        let vx = vij.dot(xij);
+        if d.wall_viscosity && self.viscosity.acts_on(vx) {
+            let pair = sums.pairs.get(i.material, j.material);
+            a -= grad * pair.pi(vx, r2, i.rho + j.rho, sums.pairs.softening);
+        }
+        if let Some(art) = self.artificial_stress_term(r, &grad, sums.my_art, art_j) {
+            a += art;
+        }
+        sums.sums.add(&grad, &vij, j, &a);
+        if self.wall_pressure == WallPressure::Hydrostatic {
+            let p = boundary::hydrostatic_pressure(i.rho, &self.gravity, xij);
+            sums.sums.stress_force -= grad * (j.volume * p);
+        }
+        if d.riemann {
             let mi = &self.materials[i.material as usize];
             let n = &sums.wall_normal;
-            sums.acc += boundary::wall_jump(d, mi, &i.v, i.rho, n, j.volume, dw);
-        } else if d.riemann && d.riemann_pairs.act_on(vx) {
-            let rho = 0.5 * (i.rho + j.rho);
-            let p = riemann_jump(pair.sound_speed, rho, vx / r, d.riemann_limiter);
-            sums.acc -= grad * (mass * p / (i.rho * j.rho));
-        }
-        if sums.my_art.is_some() || art_j.is_some() {
-            let zero = Matrix::<D>::zeros();
-            let art = sums.my_art.unwrap_or(&zero) + art_j.unwrap_or(&zero);
-            let f = self.kernel.w(r) * self.inv_w_dx;
-            sums.acc += art * grad * (mass * f.powf(self.artificial_stress.n));
+            sums.sums.acc += boundary::wall_jump(d, mi, &i.v, i.rho, n, j.volume, dw);
         }
     }
 
@@ -324,86 +403,93 @@ impl<const D: usize> Model<'_, D> {
     /// neighbours see, from the velocity gradient at the same state (one more
     /// pass over the neighbours, taken only when a material uses mu(I)).
     /// Returns the largest kinematic viscosity.
-    fn add_viscous_stress(
-        &self,
-        around: &Neighbourhood<'_, D>,
-        sides: &mut [Side<D>],
-        viscous: &mut Vec<(Matrix<D>, Real)>,
-    ) -> Real {
+    fn add_viscous_stress(&self, around: &Neighbourhood<'_, D>, buffers: &mut Buffers<D>) -> Real {
         let (soil, state) = (around.soil, around.state);
-        let gathered = Gathered {
-            sides: &*sides,
-            arts: &[],
-            support: self.kernel.support(),
-        };
-        let shared = gathered.sides;
-        (0..soil.len())
+        let support = self.kernel.support();
+        let sides = &buffers.sides;
+        buffers.gradients.clear();
+        buffers.gradients.resize(sides.len(), Matrix::<D>::zeros());
+        let pair =
+            |xab: &Vector<D>, r2, a: usize, b: usize, ga: &mut Matrix<D>, gb: &mut Matrix<D>| {
+                let (_, _, grad) = self.gradient(xab, r2);
+                let vab = sides[a].v - sides[b].v;
+                *ga += Self::velocity_gradient(&vab, &sides[b], &grad);
+                *gb += Self::velocity_gradient(&-vab, &sides[a], &-grad);
+            };
+        let positions = &buffers.positions;
+        around
+            .soil_cells
+            .for_each_pair(positions, support, &mut buffers.gradients, &pair);
+        let (order, gradients) = (around.soil_cells.order(), &buffers.gradients);
+        (0..sides.len())
             .into_par_iter()
-            .map(|i| {
+            .map(|k| {
+                let i = order[k] as usize;
                 let Some(rheology) = self.materials[soil.material[i] as usize].mu_i else {
                     return (Matrix::<D>::zeros(), 0.0);
                 };
                 let mut sum = GradientSum {
                     model: self,
-                    me: shared[i],
-                    grad_v: Matrix::<D>::zeros(),
+                    me: sides[k],
+                    grad_v: gradients[k],
                 };
-                around.for_each(i, &gathered, &mut sum);
+                around.add_walls(i, &sides[k], None, support, &mut sum);
                 let (stress, eta) =
                     rheology.viscous_stress(&state.sigma[i].tensor(), &embed(&sum.grad_v));
                 (in_plane::<D>(&stress), eta / state.rho[i])
             })
-            .collect_into_vec(viscous);
-        sides
+            .collect_into_vec(&mut buffers.viscous);
+        buffers
+            .sides
             .par_iter_mut()
-            .zip(viscous.par_iter())
+            .zip(buffers.viscous.par_iter())
             .for_each(|(side, v)| side.stress_volume += v.0 * side.volume);
-        viscous.par_iter().map(|v| v.1).reduce(|| 0.0, Real::max)
+        buffers
+            .viscous
+            .par_iter()
+            .map(|v| v.1)
+            .reduce(|| 0.0, Real::max)
     }
 
     /// Decomposes the stress of the particles the pre-pass marked
     /// `MAYBE_ART` (in parallel, into `buffers.arts`, reusing its buffers)
     /// and points each that has artificial stress at its `R`: only those
     /// particles store one.
-    fn gather_artificial_stress(&self, soil: &State<D>, buffers: &mut Buffers<D>) {
+    fn gather_artificial_stress(&self, around: &Neighbourhood<'_, D>, buffers: &mut Buffers<D>) {
+        let (order, sigma) = (around.soil_cells.order(), &around.state.sigma);
         buffers.stretched.clear();
-        buffers
-            .stretched
-            .extend((0..soil.len() as u32).filter(|&j| buffers.sides[j as usize].art == MAYBE_ART));
+        buffers.stretched.extend(
+            (0..order.len() as u32).filter(|&k| buffers.sides[k as usize].art == MAYBE_ART),
+        );
         let eps = self.artificial_stress.epsilon;
+        let sides = &buffers.sides;
         buffers
             .stretched
             .par_iter()
-            .map(|&j| {
-                artificial_stress::<D>(&soil.sigma[j as usize].tensor(), soil.rho[j as usize], eps)
+            .map(|&k| {
+                let k = k as usize;
+                artificial_stress::<D>(&sigma[order[k] as usize].tensor(), sides[k].rho, eps)
             })
             .collect_into_vec(&mut buffers.arts);
-        for (k, &j) in buffers.stretched.iter().enumerate() {
-            buffers.sides[j as usize].art = if buffers.arts[k] == Matrix::<D>::zeros() {
+        for (n, &k) in buffers.stretched.iter().enumerate() {
+            buffers.sides[k as usize].art = if buffers.arts[n] == Matrix::<D>::zeros() {
                 NO_ART
             } else {
-                k as u32
+                n as u32
             };
         }
     }
 
-    /// Computes every soil particle's rates at the current state, and into
-    /// `pushes` (unless it is empty: a case without friction walls) the push
-    /// of the friction walls on each (`boundary`). The cell lists of `around`
-    /// must have been built over its particles.
-    pub fn rates(
-        &self,
-        around: &Neighbourhood<'_, D>,
-        buffers: &mut Buffers<D>,
-        out: &mut [Rate<D>],
-        pushes: &mut [Vector<D>],
-    ) {
+    /// Gathers what the pair loops read of each soil particle, in the soil
+    /// cell list's order (`Buffers`).
+    fn gather_sides(&self, around: &Neighbourhood<'_, D>, buffers: &mut Buffers<D>) {
         let (soil, state) = (around.soil, around.state);
-        // Per-particle pre-pass: what neighbours read, contiguous.
+        let order = around.soil_cells.order();
         let eps = self.artificial_stress.epsilon;
-        (0..soil.len())
-            .into_par_iter()
-            .map(|j| {
+        order
+            .par_iter()
+            .map(|&j| {
+                let j = j as usize;
                 let sigma = in_plane::<D>(&state.sigma[j].tensor());
                 let volume = soil.mass[j] / state.rho[j];
                 Side {
@@ -420,46 +506,75 @@ impl<const D: usize> Model<'_, D> {
                 }
             })
             .collect_into_vec(&mut buffers.sides);
-        self.gather_artificial_stress(state, buffers);
+        order
+            .par_iter()
+            .map(|&j| state.x[j as usize])
+            .collect_into_vec(&mut buffers.positions);
+        self.gather_artificial_stress(around, buffers);
+    }
+
+    /// Computes every soil particle's rates at the current state, and into
+    /// `pushes` (unless it is empty: a case without friction walls) the push
+    /// of the friction walls on each (`boundary`). The cell lists of `around`
+    /// must have been built over its particles.
+    pub fn rates(
+        &self,
+        around: &Neighbourhood<'_, D>,
+        buffers: &mut Buffers<D>,
+        out: &mut [Rate<D>],
+        pushes: &mut [Vector<D>],
+    ) {
+        let (soil, state) = (around.soil, around.state);
+        self.gather_sides(around, buffers);
         buffers.max_kinematic_viscosity = if self.materials.iter().any(|m| m.mu_i.is_some()) {
-            self.add_viscous_stress(around, &mut buffers.sides, &mut buffers.viscous)
+            self.add_viscous_stress(around, buffers)
         } else {
             0.0
         };
         let h = self.kernel.h();
+        let support = self.kernel.support();
         buffers.pairs.fill::<D>(self.materials, self.viscosity, h);
-        let pairs = &buffers.pairs;
-        let gathered = Gathered {
-            sides: &buffers.sides,
-            arts: &buffers.arts,
-            support: self.kernel.support(),
+        let (pairs, sides, arts) = (&buffers.pairs, &buffers.sides, &buffers.arts);
+        buffers.sums.clear();
+        buffers.sums.resize(sides.len(), PairSums::default());
+        let art = |side: &Side<D>| arts.get(side.art as usize);
+        let pair = |xab: &Vector<D>, r2, a: usize, b: usize, sa: &mut _, sb: &mut _| {
+            let (i, j) = (&sides[a], &sides[b]);
+            self.soil_pair(pairs, xab, r2, (i, art(i)), (j, art(j)), sa, sb);
         };
+        let (positions, sums) = (&buffers.positions, &mut buffers.sums);
+        around
+            .soil_cells
+            .for_each_pair(positions, support, sums, &pair);
+        let (rank, sums) = (around.soil_cells.rank(), &buffers.sums);
         let friction = !pushes.is_empty();
         let rate = |i: usize| {
-            let me = gathered.sides[i];
+            let k = rank[i] as usize;
+            let me = sides[k];
             let mut sums = Sums {
                 model: self,
                 pairs,
                 me,
-                my_art: gathered.arts.get(me.art as usize),
-                drho: 0.0,
-                grad_v: Matrix::<D>::zeros(),
-                volume_gradient: Vector::<D>::zeros(),
-                stress_force: Vector::<D>::zeros(),
-                acc: Vector::<D>::zeros(),
+                my_art: art(&me),
+                sums: sums[k],
                 before_walls: Vector::<D>::zeros(),
                 friction_normal: Vector::<D>::zeros(),
                 friction,
-                on_walls: false,
                 wall_normal: Vector::<D>::zeros(),
             };
-            around.for_each(i, &gathered, &mut sums);
-            let material = self.materials[soil.material[i] as usize].at_speed(me.v.norm());
-            let (dsigma, dlambda) =
-                material.stress_rate(&state.sigma[i].tensor(), &embed(&sums.grad_v));
+            let alone = sums.sums.neighbours == 0;
+            around.add_walls(i, &me, sums.my_art, support, &mut sums);
+            let material = &self.materials[soil.material[i] as usize];
+            let sigma = state.sigma[i].tensor();
+            let (dsigma, dlambda) = if self.relax_isolated && alone {
+                (sigma * (-material.sound_speed / h), 0.0)
+            } else {
+                let grad_v = embed(&sums.sums.grad_v);
+                material.at_speed(me.v.norm()).stress_rate(&sigma, &grad_v)
+            };
             let acc = sums.acceleration();
             let rate = Rate {
-                drho: sums.drho,
+                drho: sums.sums.drho,
                 acc: acc + self.gravity,
                 dsigma: Sym3::from(&dsigma),
                 dlambda,
@@ -476,42 +591,6 @@ impl<const D: usize> Model<'_, D> {
                 .enumerate()
                 .for_each(|(i, (out, push))| (*out, *push) = rate(i));
         }
-        if self.relax_isolated {
-            self.relax_isolated_stress(around, out);
-        }
-    }
-
-    /// Replaces the stress rate of every soil particle with no soil
-    /// neighbour by the relaxation `dsigma/dt = -sigma c_s/h`
-    /// (`Model::relax_isolated`; a pass of its own, so that the pair sums
-    /// cost nothing more when it is off).
-    fn relax_isolated_stress(&self, around: &Neighbourhood<'_, D>, out: &mut [Rate<D>]) {
-        let (state, support, h) = (around.state, self.kernel.support(), self.kernel.h());
-        let n = state.x.len();
-        let near = |i: usize, j: usize| {
-            let r2 = (state.x[i] - state.x[j]).norm_squared();
-            r2 > 0.0 && r2 < support * support
-        };
-        out.par_iter_mut().enumerate().for_each(|(i, out)| {
-            // The soil is stored in cell order, so the particles beside i in
-            // memory are mostly beside it in space: try them before the cells.
-            let beside = (i > 0 && near(i, i - 1)) || (i + 1 < n && near(i, i + 1));
-            let mut alone = !beside;
-            if alone {
-                inside(
-                    around.soil_cells,
-                    &state.x[i],
-                    &state.x,
-                    support,
-                    |_, _, _| alone = false,
-                );
-            }
-            if alone {
-                let c = self.materials[around.soil.material[i] as usize].sound_speed;
-                out.dsigma = Sym3::from(&(state.sigma[i].tensor() * (-c / h)));
-                out.dlambda = 0.0;
-            }
-        });
     }
 }
 

@@ -399,18 +399,17 @@ fn diverging_run_stops_with_a_diagnosis_and_the_last_good_frame() {
     assert!(read(&out_dir.join("final.csv")).lines().count() > 50);
 }
 
+/// Run outside the checkout: the bench carries its cases.
 #[test]
 fn quick_bench_writes_its_rows() {
     let dir = tempfile::tempdir().unwrap();
     let json = dir.path().join("bench.json");
-    let out = talus(&[
-        "bench",
-        "--quick",
-        "--threads",
-        "1,2",
-        "--json",
-        json.to_str().unwrap(),
-    ]);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args(["bench", "--quick", "--threads", "1,2", "--json"])
+        .arg(&json)
+        .current_dir(dir.path())
+        .output()
+        .expect("talus runs");
     assert!(
         out.status.success(),
         "{}",

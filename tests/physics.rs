@@ -209,7 +209,9 @@ fn closed_box_keeps_mass_and_dissipates() {
     assert!(lo[0] > -0.001 && hi[0] < 0.051 && lo[1] > -0.001);
 }
 
-/// The pair sums gather per particle: 1 and 2 threads give bit-identical states.
+/// The pair pass adds each pair to both particles, in an order fixed by the
+/// cell list (`neighbours::pairs`: strips of cells, even then odd), and the
+/// wall pass gathers per particle: 1 and 2 threads give bit-identical states.
 #[test]
 fn results_do_not_depend_on_thread_count() {
     let run = |threads: usize| {

@@ -17,8 +17,14 @@
 //! divide the box's length exactly, each at least half the radius wide, and
 //! the first and last columns of cells are neighbours; `for_each_image` gives
 //! each candidate with the shift of its nearest image.
+//!
+//! Two ways to visit neighbours: `for_each_image` (and `inside`) gives one
+//! particle's, for gathers; `for_each_pair` (`pairs`) gives each pair of the
+//! listed particles once, in parallel, for sums added to both sides.
 
 use crate::space::{Real, Vector, indices};
+
+mod pairs;
 
 /// Cells per search radius: the block searched reaches this many cells to
 /// each side.
@@ -42,6 +48,8 @@ pub struct CellList<const D: usize> {
     /// Particle indices ordered by cell (stable: by index within a cell).
     sorted: Vec<u32>,
     cell_of: Vec<u32>,
+    /// The position of each particle in `sorted`.
+    rank: Vec<u32>,
     /// One bit per cell of the occupied block: a particle lies within
     /// REACH cells (set by `mark_reach`, cleared by `build`).
     reach: Vec<u64>,
@@ -65,6 +73,7 @@ impl<const D: usize> CellList<D> {
             cell_start: vec![0],
             sorted: Vec::new(),
             cell_of: Vec::new(),
+            rank: Vec::new(),
             reach: Vec::new(),
         }
     }
@@ -131,6 +140,7 @@ impl<const D: usize> CellList<D> {
         let n_cells: usize = self.extent.iter().product();
         self.cell_of.resize(n, 0);
         self.sorted.resize(n, 0);
+        self.rank.resize(n, 0);
         self.cell_start.clear();
         self.cell_start.resize(n_cells + 1, 0);
         for (i, x) in positions.iter().enumerate() {
@@ -145,6 +155,7 @@ impl<const D: usize> CellList<D> {
         for i in 0..n {
             let c = self.cell_of[i] as usize;
             self.sorted[self.cell_start[c] as usize] = i as u32;
+            self.rank[i] = self.cell_start[c];
             self.cell_start[c] += 1;
         }
         for c in (1..self.cell_start.len()).rev() {
@@ -221,6 +232,11 @@ impl<const D: usize> CellList<D> {
     /// a cell): the order that puts neighbours close in memory.
     pub fn order(&self) -> &[u32] {
         &self.sorted
+    }
+
+    /// The position of each particle in `order`.
+    pub fn rank(&self) -> &[u32] {
+        &self.rank
     }
 
     /// Calls `f(j)` for every particle in the cells around `x` (a superset of
