@@ -597,6 +597,110 @@ impl<const D: usize> Model<'_, D> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::integrator::{Integrator, Parameters};
+    use crate::scene::Scene;
+    use crate::simulation::Simulation;
+
+    /// The pair pass adds to each particle what a gather over all the other
+    /// particles adds (each pair's i side of `soil_pair`, brute force): so
+    /// the j sides, the strips and the periodic images are right. A column
+    /// shaken out of its lattice, with random velocities and stresses
+    /// (some particles in tension, so the artificial stress takes part).
+    #[test]
+    fn the_pair_pass_adds_what_a_gather_adds() {
+        let case = crate::bench::bui2008(0.01);
+        let mut sim = Simulation::<2>::new(case.clone(), Scene::build(&case).unwrap());
+        let mut seed: u64 = 17;
+        let mut rnd = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+            (seed >> 11) as Real / (1u64 << 53) as Real - 0.5
+        };
+        let state = &mut sim.soil.state;
+        for k in 0..state.len() {
+            state.x[k] += Vector::<2>::new(rnd(), rnd()) * 0.006;
+            state.v[k] = Vector::<2>::new(rnd(), rnd());
+            state.rho[k] *= 1.0 + 0.02 * rnd();
+            let t =
+                Tensor3::from_fn(|r, c| 400.0 * rnd() + if r == c { 100.0 * rnd() } else { 0.0 });
+            state.sigma[k] = Sym3::from(&(t + t.transpose()));
+        }
+        let model = Integrator::model(&Parameters::of(sim.case()), &sim);
+        let mut soil_cells = sim.cell_list();
+        soil_cells.build(&sim.soil.x);
+        let mut wall_cells = sim.cell_list();
+        wall_cells.build(&sim.walls.x);
+        let around = Neighbourhood {
+            soil: &sim.soil,
+            state: &sim.soil.state,
+            walls: &sim.walls,
+            soil_cells: &soil_cells,
+            wall_cells: &wall_cells,
+        };
+        let n = sim.soil.len();
+        let mut buffers = Buffers::default();
+        let mut out = vec![Rate::default(); n];
+        model.rates(
+            &around,
+            &mut buffers,
+            &mut out,
+            &mut vec![Vector::<2>::zeros(); n],
+        );
+        assert!(
+            !buffers.arts.is_empty(),
+            "some particles carry artificial stress"
+        );
+        let (sides, rank) = (&buffers.sides, soil_cells.rank());
+        let side = |i: usize| {
+            let s = &sides[rank[i] as usize];
+            (s, buffers.arts.get(s.art as usize))
+        };
+        let s2 = model.kernel.support().powi(2);
+        let expected: Vec<PairSums<2>> = (0..n)
+            .map(|i| {
+                let (mut sum, mut ignored) = (PairSums::default(), PairSums::default());
+                for j in (0..n).filter(|&j| j != i) {
+                    let xij = sim.soil.x[i] - sim.soil.x[j];
+                    let r2 = xij.norm_squared();
+                    if r2 < s2 {
+                        let pairs = &buffers.pairs;
+                        model.soil_pair(pairs, &xij, r2, side(i), side(j), &mut sum, &mut ignored);
+                    }
+                }
+                sum
+            })
+            .collect();
+        type Field = fn(&PairSums<2>) -> Vec<Real>;
+        let fields: [(&str, Field); 5] = [
+            ("drho", |s| vec![s.drho]),
+            ("grad_v", |s| s.grad_v.iter().copied().collect()),
+            ("volume_gradient", |s| {
+                s.volume_gradient.iter().copied().collect()
+            }),
+            ("stress_force", |s| s.stress_force.iter().copied().collect()),
+            ("acc", |s| s.acc.iter().copied().collect()),
+        ];
+        for (name, field) in fields {
+            let scale = expected
+                .iter()
+                .flat_map(field)
+                .map(Real::abs)
+                .fold(0.0, Real::max);
+            assert!(scale > 0.0, "{name}");
+            for i in 0..n {
+                let got = &buffers.sums[rank[i] as usize];
+                assert_eq!(
+                    got.neighbours, expected[i].neighbours,
+                    "particle {i}'s neighbours"
+                );
+                for (g, e) in field(got).iter().zip(field(&expected[i])) {
+                    assert!(
+                        (g - e).abs() <= 1e-12 * scale,
+                        "particle {i}'s {name}: {g} against {e}"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn artificial_stress_acts_on_tensile_principal_stresses_only() {
