@@ -1,7 +1,6 @@
 //! A pair of particles as the pair sums see it: one side of the pair (a
 //! soil particle or a wall particle's image of one, `boundary::images`), and
-//! what one pass over a particle's wall neighbours sums (`physics`; the
-//! soil pairs go through `neighbours::CellList::for_each_pair` instead).
+//! what one pass over a particle's neighbours sums (`physics`).
 
 use crate::space::{Matrix, Real, Vector};
 
@@ -12,8 +11,8 @@ pub struct Side<const D: usize> {
     pub(crate) rho: Real,
     /// The volume `V = m/rho` (the mass is `rho V`).
     pub(crate) volume: Real,
-    /// The in-plane stress.
-    pub(crate) stress: Matrix<D>,
+    /// The in-plane stress times the volume, `V sigma` (see `Sums`).
+    pub(crate) stress_volume: Matrix<D>,
     /// Index into the material table (sound speed, viscosity alpha).
     pub(crate) material: u16,
     /// Index of the particle's artificial stress in `physics::Buffers::arts`, or
@@ -21,9 +20,9 @@ pub struct Side<const D: usize> {
     pub(crate) art: u32,
 }
 
-/// What one pass over a particle's wall neighbours sums: `add` takes each
-/// wall image inside the support, `x_ij = x_i - x_j` with `r^2 = |x_ij|^2 > 0`
-/// (inlined where `boundary::add_images` calls it, so that each pass
+/// What one pass over a particle's neighbours sums: `add` takes each pair
+/// inside the support, `x_ij = x_i - x_j` with `r^2 = |x_ij|^2 > 0`
+/// (inlined where `Neighbourhood::for_each` calls it, so that each pass
 /// compiles to loops without calls).
 /// `art_j` is j's artificial stress, where it has one.
 pub(crate) trait PairSum<const D: usize> {

@@ -20,6 +20,7 @@ impl<const D: usize> Side<D> {
         Side {
             v: -self.v,
             volume: wall_volume,
+            stress_volume: self.stress_volume * (wall_volume / self.volume),
             ..*self
         }
     }
@@ -30,7 +31,7 @@ impl<const D: usize> Side<D> {
         Side {
             v: m * self.v,
             volume: wall_volume,
-            stress: m * self.stress * m,
+            stress_volume: m * self.stress_volume * m * (wall_volume / self.volume),
             ..*self
         }
     }
