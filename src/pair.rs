@@ -1,6 +1,7 @@
 //! A pair of particles as the pair sums see it: one side of the pair (a
 //! soil particle or a wall particle's image of one, `boundary::images`), and
-//! what one pass over a particle's neighbours sums (`physics`).
+//! what one pass over a particle's wall neighbours sums (`physics`; the
+//! soil pairs go through `neighbours::CellList::for_each_pair` instead).
 
 use crate::space::{Matrix, Real, Vector};
 
@@ -20,9 +21,9 @@ pub struct Side<const D: usize> {
     pub(crate) art: u32,
 }
 
-/// What one pass over a particle's neighbours sums: `add` takes each pair
-/// inside the support, `x_ij = x_i - x_j` with `r^2 = |x_ij|^2 > 0`
-/// (inlined where `Neighbourhood::for_each` calls it, so that each pass
+/// What one pass over a particle's wall neighbours sums: `add` takes each
+/// wall image inside the support, `x_ij = x_i - x_j` with `r^2 = |x_ij|^2 > 0`
+/// (inlined where `boundary::add_images` calls it, so that each pass
 /// compiles to loops without calls).
 /// `art_j` is j's artificial stress, where it has one.
 pub(crate) trait PairSum<const D: usize> {
