@@ -12,8 +12,8 @@ pub struct Side<const D: usize> {
     pub(crate) rho: Real,
     /// The volume `V = m/rho` (the mass is `rho V`).
     pub(crate) volume: Real,
-    /// The in-plane stress times the volume, `V sigma` (see `Sums`).
-    pub(crate) stress_volume: Matrix<D>,
+    /// The in-plane stress.
+    pub(crate) stress: Matrix<D>,
     /// Index into the material table (sound speed, viscosity alpha).
     pub(crate) material: u16,
     /// Index of the particle's artificial stress in `physics::Buffers::arts`, or

@@ -92,22 +92,17 @@ const NO_ART: u32 = u32::MAX;
 const MAYBE_ART: u32 = u32::MAX - 1;
 
 /// Running sums of particle i over its neighbours: density rate, velocity
-/// gradient, and the acceleration in three parts. The stress term is summed
-/// factored, `sum_j m_j (sigma_i + sigma_j)/(rho_i rho_j) grad W =
-/// (sigma_i sum_j V_j grad W + sum_j V_j sigma_j grad W)/rho_i` (`V_j =
-/// m_j/rho_j`): two vector sums instead of a tensor per pair, the same
-/// equation up to round-off.
+/// gradient and acceleration, `dv_i/dt = sum_j m_j f_ij` (gravity aside)
+/// with `f_ij = [(sigma_i + sigma_j)/(rho_i rho_j) - Pi_ij I +
+/// F_ij^n (R_i + R_j)] grad_i W_ij`, the bracket of the momentum equation:
+/// `f_ji = -f_ij`, so one pair's bracket serves both particles.
 #[derive(Clone, Copy)]
 struct PairSums<const D: usize> {
     drho: Real,
     grad_v: Matrix<D>,
-    /// `sum_j V_j grad_i W_ij`.
-    volume_gradient: Vector<D>,
-    /// `sum_j V_j sigma_j grad_i W_ij`.
-    stress_force: Vector<D>,
-    /// The viscosity, pressure-jump and artificial-stress terms of the acceleration.
     acc: Vector<D>,
-    /// How many neighbours were added.
+    /// How many neighbours were added (the soil ones, before the walls,
+    /// tell the isolated-stress relaxation which particles are alone).
     neighbours: u32,
 }
 
@@ -116,8 +111,6 @@ impl<const D: usize> Default for PairSums<D> {
         Self {
             drho: 0.0,
             grad_v: Matrix::<D>::zeros(),
-            volume_gradient: Vector::<D>::zeros(),
-            stress_force: Vector::<D>::zeros(),
             acc: Vector::<D>::zeros(),
             neighbours: 0,
         }
@@ -126,17 +119,14 @@ impl<const D: usize> Default for PairSums<D> {
 
 impl<const D: usize> PairSums<D> {
     /// Adds neighbour j, with `grad = grad_i W_ij`, `v_ij = v_i - v_j` and
-    /// `a_ij` the dissipation and artificial stress per unit mass of j
-    /// (`dv_i/dt += m_j a_ij`). Pair ij adds to j what it adds to i with
-    /// `grad`, `v_ij` and `a_ij` reversed.
+    /// the bracket `f_ij`. Pair ij adds to j what it adds to i with `grad`,
+    /// `v_ij` and `f_ij` reversed.
     #[inline(always)]
-    fn add(&mut self, grad: &Vector<D>, vij: &Vector<D>, j: &Side<D>, a: &Vector<D>) {
+    fn add(&mut self, grad: &Vector<D>, vij: &Vector<D>, j: &Side<D>, f: &Vector<D>) {
         let mass = j.rho * j.volume;
         self.drho += mass * vij.dot(grad);
         self.grad_v += Model::velocity_gradient(vij, j, grad);
-        self.volume_gradient += grad * j.volume;
-        self.stress_force += j.stress_volume * grad;
-        self.acc += a * mass;
+        self.acc += f * mass;
         self.neighbours += 1;
     }
 }
@@ -160,15 +150,9 @@ struct Sums<'a, 'm, const D: usize> {
 }
 
 impl<const D: usize> Sums<'_, '_, D> {
-    /// The acceleration, gravity aside.
-    fn acceleration(&self) -> Vector<D> {
-        let (me, s) = (&self.me, &self.sums);
-        (me.stress_volume * s.volume_gradient / me.volume + s.stress_force) / me.rho + s.acc
-    }
-
     /// The push `N n` of the friction walls (`boundary::friction::push`).
-    fn friction_push(&self, acceleration: &Vector<D>) -> Vector<D> {
-        boundary::friction::push(&self.friction_normal, &(acceleration - self.before_walls))
+    fn friction_push(&self) -> Vector<D> {
+        boundary::friction::push(&self.friction_normal, &(self.sums.acc - self.before_walls))
     }
 }
 
@@ -180,7 +164,7 @@ impl<const D: usize> PairSum<D> for Sums<'_, '_, D> {
 
     fn begin_walls(&mut self) {
         if self.friction {
-            self.before_walls = self.acceleration();
+            self.before_walls = self.sums.acc;
         }
     }
 
@@ -325,8 +309,8 @@ impl<const D: usize> Model<'_, D> {
     }
 
     /// Adds pair ij of soil particles, at `x_ij = x_i - x_j`, to the sums of
-    /// both (`PairSums::add`): `a_ij = -(Pi_ij + p_ij/(rho_i rho_j)) grad_i W_ij`
-    /// with the artificial-stress term, `p_ij` the dissipative pressure jump.
+    /// both (`PairSums`), `Pi_ij` the viscosity and the dissipative pressure
+    /// jump `p_ij/(rho_i rho_j)`.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn soil_pair(
@@ -343,6 +327,7 @@ impl<const D: usize> Model<'_, D> {
         let vij = i.v - j.v;
         let vx = vij.dot(xij);
         let pair = pairs.get(i.material, j.material);
+        let inv_rho2 = 1.0 / (i.rho * j.rho);
         let mut pi = 0.0;
         if self.viscosity.acts_on(vx) {
             pi += pair.pi(vx, r2, i.rho + j.rho, pairs.softening);
@@ -351,14 +336,14 @@ impl<const D: usize> Model<'_, D> {
         if d.riemann && d.riemann_pairs.act_on(vx) {
             let rho = 0.5 * (i.rho + j.rho);
             let p = riemann_jump(pair.sound_speed, rho, vx / r, d.riemann_limiter);
-            pi += p / (i.rho * j.rho);
+            pi += p * inv_rho2;
         }
-        let mut a = grad * -pi;
+        let mut f = (i.stress + j.stress) * grad * inv_rho2 - grad * pi;
         if let Some(art) = self.artificial_stress_term(r, &grad, art_i, art_j) {
-            a += art;
+            f += art;
         }
-        sum_i.add(&grad, &vij, j, &a);
-        sum_j.add(&-grad, &-vij, i, &-a);
+        sum_i.add(&grad, &vij, j, &f);
+        sum_j.add(&-grad, &-vij, i, &-f);
     }
 
     /// Adds the wall image j at `x_ij` to soil particle i's sums: the pair
@@ -378,20 +363,21 @@ impl<const D: usize> Model<'_, D> {
         let (r, dw, grad) = self.gradient(xij, r2);
         let vij = i.v - j.v;
         let d = &self.dissipation;
-        let mut a = Vector::<D>::zeros();
+        let mut stress = i.stress + j.stress;
+        if self.wall_pressure == WallPressure::Hydrostatic {
+            let p = boundary::hydrostatic_pressure(i.rho, &self.gravity, xij);
+            stress -= Matrix::<D>::identity() * p;
+        }
+        let mut f = stress * grad / (i.rho * j.rho);
         let vx = vij.dot(xij);
         if d.wall_viscosity && self.viscosity.acts_on(vx) {
             let pair = sums.pairs.get(i.material, j.material);
-            a -= grad * pair.pi(vx, r2, i.rho + j.rho, sums.pairs.softening);
+            f -= grad * pair.pi(vx, r2, i.rho + j.rho, sums.pairs.softening);
         }
         if let Some(art) = self.artificial_stress_term(r, &grad, sums.my_art, art_j) {
-            a += art;
+            f += art;
         }
-        sums.sums.add(&grad, &vij, j, &a);
-        if self.wall_pressure == WallPressure::Hydrostatic {
-            let p = boundary::hydrostatic_pressure(i.rho, &self.gravity, xij);
-            sums.sums.stress_force -= grad * (j.volume * p);
-        }
+        sums.sums.add(&grad, &vij, j, &f);
         if d.riemann {
             let mi = &self.materials[i.material as usize];
             let n = &sums.wall_normal;
@@ -443,7 +429,7 @@ impl<const D: usize> Model<'_, D> {
             .sides
             .par_iter_mut()
             .zip(buffers.viscous.par_iter())
-            .for_each(|(side, v)| side.stress_volume += v.0 * side.volume);
+            .for_each(|(side, v)| side.stress += v.0);
         buffers
             .viscous
             .par_iter()
@@ -496,7 +482,7 @@ impl<const D: usize> Model<'_, D> {
                     v: state.v[j],
                     rho: state.rho[j],
                     volume,
-                    stress_volume: sigma * volume,
+                    stress: sigma,
                     material: soil.material[j],
                     art: if eps == 0.0 || compressed(&sigma) {
                         NO_ART
@@ -572,14 +558,13 @@ impl<const D: usize> Model<'_, D> {
                 let grad_v = embed(&sums.sums.grad_v);
                 material.at_speed(me.v.norm()).stress_rate(&sigma, &grad_v)
             };
-            let acc = sums.acceleration();
             let rate = Rate {
                 drho: sums.sums.drho,
-                acc: acc + self.gravity,
+                acc: sums.sums.acc + self.gravity,
                 dsigma: Sym3::from(&dsigma),
                 dlambda,
             };
-            (rate, sums.friction_push(&acc))
+            (rate, sums.friction_push())
         };
         if pushes.is_empty() {
             out.par_iter_mut()
@@ -670,13 +655,9 @@ mod tests {
             })
             .collect();
         type Field = fn(&PairSums<2>) -> Vec<Real>;
-        let fields: [(&str, Field); 5] = [
+        let fields: [(&str, Field); 3] = [
             ("drho", |s| vec![s.drho]),
             ("grad_v", |s| s.grad_v.iter().copied().collect()),
-            ("volume_gradient", |s| {
-                s.volume_gradient.iter().copied().collect()
-            }),
-            ("stress_force", |s| s.stress_force.iter().copied().collect()),
             ("acc", |s| s.acc.iter().copied().collect()),
         ];
         for (name, field) in fields {

@@ -20,7 +20,6 @@ impl<const D: usize> Side<D> {
         Side {
             v: -self.v,
             volume: wall_volume,
-            stress_volume: self.stress_volume * (wall_volume / self.volume),
             ..*self
         }
     }
@@ -31,7 +30,7 @@ impl<const D: usize> Side<D> {
         Side {
             v: m * self.v,
             volume: wall_volume,
-            stress_volume: m * self.stress_volume * m * (wall_volume / self.volume),
+            stress: m * self.stress * m,
             ..*self
         }
     }
