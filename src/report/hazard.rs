@@ -76,7 +76,10 @@ impl Snapshot {
 }
 
 /// Calls `f(cell index, fraction)` for every cell the footprint of a
-/// particle at `x` overlaps (the fractions sum to 1 inside the grid).
+/// particle at `x` overlaps. The fractions sum to 1 whenever the footprint
+/// touches the grid: the part beyond the grid's edge is shared among the
+/// cells inside, so a particle on the terrain keeps its whole volume on the
+/// maps (deposit + lost = released, as `summary.json` states).
 fn footprint<const D: usize>(
     grid: &Raster,
     x: &Vector<D>,
@@ -84,16 +87,17 @@ fn footprint<const D: usize>(
     mut f: impl FnMut(usize, Real),
 ) {
     // Overlaps of [c - dx/2, c + dx/2] with the cells along one axis:
-    // (cell index from the axis' origin, length fraction).
+    // (cell index from the axis' origin, fraction of the overlap inside).
     let along = |c: Real, origin: Real, count: usize| {
         let (a, b) = (
             (c - 0.5 * dx - origin) / grid.cell,
             (c + 0.5 * dx - origin) / grid.cell,
         );
+        let inside = b.min(count as Real) - a.max(0.0);
         let first = a.floor().max(0.0) as usize;
         let last = (b.ceil() as isize).clamp(0, count as isize) as usize;
         (first..last).filter_map(move |k| {
-            let overlap = (b.min(k as Real + 1.0) - a.max(k as Real)) * grid.cell / dx;
+            let overlap = (b.min(k as Real + 1.0) - a.max(k as Real)) / inside;
             (overlap > 0.0).then_some((k, overlap))
         })
     };
@@ -381,8 +385,9 @@ mod tests {
         }
     }
 
-    /// The footprint's fractions sum to one inside the grid, for particles
-    /// smaller and larger than a cell, on and off cell boundaries.
+    /// The footprint's fractions sum to one on the grid, for particles
+    /// smaller and larger than a cell, on and off cell boundaries and across
+    /// the grid's edge.
     #[test]
     fn footprints_keep_the_volume() {
         let g = grid(8, 6);
@@ -399,12 +404,23 @@ mod tests {
                 assert!(cells <= ((dx / 10.0).ceil() as usize + 1).pow(2));
             }
         }
-        // Half outside the grid: half the volume lands.
+        // Half outside the grid: the whole volume lands, in the edge cell.
         let mut sum = 0.0;
-        footprint::<3>(&g, &Vector::<3>::new(100.0, 235.0, 0.0), 4.0, |_, f| {
+        footprint::<3>(&g, &Vector::<3>::new(100.0, 235.0, 0.0), 4.0, |k, f| {
+            assert_eq!(k % 8, 0);
             sum += f
         });
-        assert!((sum - 0.5).abs() < 1e-12);
+        assert!((sum - 1.0).abs() < 1e-12);
+        // Across a corner, and larger than the cells it overlaps there.
+        let mut sum = 0.0;
+        footprint::<3>(&g, &Vector::<3>::new(178.0, 258.0, 0.0), 25.0, |_, f| {
+            sum += f
+        });
+        assert!((sum - 1.0).abs() < 1e-12);
+        // Wholly beyond the edge: nothing lands.
+        footprint::<3>(&g, &Vector::<3>::new(190.0, 235.0, 0.0), 4.0, |k, f| {
+            panic!("cell {k} took {f}")
+        });
         // 2D: along the single row.
         let line = grid(8, 1);
         let mut sum = 0.0;

@@ -189,17 +189,16 @@ fn soil_estimate<const D: usize>(bed: &Bed<D>, lo: &Vector<D>, hi: &Vector<D>, d
 }
 
 /// The hazard maps' grid with the bed height in each cell: the DEM's own
-/// grid, or cells of dx over the plan of a profile terrain (one row in 2D).
+/// grid, or cells of dx over the plan of a profile terrain (one row in 2D),
+/// as many as cover it (the last may reach past its end, with no bed
+/// height there), so that every particle on the terrain is on the maps.
 fn ground_grid<const D: usize>(bed: &Bed<D>, lo: &Vector<D>, hi: &Vector<D>, dx: Real) -> Raster {
+    let cells = |a: usize| ((hi[a] - lo[a]) / dx * (1.0 - 1e-12)).ceil().max(1.0) as usize;
     let mut grid = match bed.dem() {
         Some(dem) => dem.clone(),
         None => {
-            let ncols = ((hi[0] - lo[0]) / dx).floor().max(1.0) as usize;
-            let nrows = if D == 3 {
-                ((hi[1] - lo[1]) / dx).floor().max(1.0) as usize
-            } else {
-                1
-            };
+            let ncols = cells(0);
+            let nrows = if D == 3 { cells(1) } else { 1 };
             Raster {
                 ncols,
                 nrows,
