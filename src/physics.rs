@@ -595,11 +595,8 @@ mod tests {
     fn the_pair_pass_adds_what_a_gather_adds() {
         let case = crate::bench::bui2008(0.01);
         let mut sim = Simulation::<2>::new(case.clone(), Scene::build(&case).unwrap());
-        let mut seed: u64 = 17;
-        let mut rnd = move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
-            (seed >> 11) as Real / (1u64 << 53) as Real - 0.5
-        };
+        let mut uniform = crate::neighbours::tests::random(17);
+        let mut rnd = move || uniform() - 0.5;
         let state = &mut sim.soil.state;
         for k in 0..state.len() {
             state.x[k] += Vector::<2>::new(rnd(), rnd()) * 0.006;

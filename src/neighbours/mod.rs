@@ -107,11 +107,29 @@ impl<const D: usize> CellList<D> {
     /// Index of a cell of the occupied block, from coordinates in the whole box.
     #[inline]
     fn linear(&self, c: &[usize; D]) -> usize {
+        self.linear_in_block(&std::array::from_fn(|a| c[a] - self.first[a]))
+    }
+
+    /// Index of a cell of the occupied block, from coordinates within it.
+    #[inline]
+    fn linear_in_block(&self, k: &[usize; D]) -> usize {
         let mut idx = 0;
         for a in (0..D).rev() {
-            idx = idx * self.extent[a] + (c[a] - self.first[a]);
+            idx = idx * self.extent[a] + k[a];
         }
         idx
+    }
+
+    /// Coordinates within the occupied block of the cell of index `cell`.
+    #[inline]
+    fn block_coords(&self, cell: usize) -> [usize; D] {
+        let mut k = [0usize; D];
+        let mut rest = cell;
+        for (k, extent) in k.iter_mut().zip(&self.extent) {
+            *k = rest % extent;
+            rest /= extent;
+        }
+        k
     }
 
     /// Buckets `positions` by cell (counting sort over the occupied block).
@@ -176,13 +194,7 @@ impl<const D: usize> CellList<D> {
             if self.cell_start[cell] == self.cell_start[cell + 1] {
                 continue;
             }
-            // The cell's coordinates within the block, then its neighbourhood.
-            let mut k = [0usize; D];
-            let mut rest = cell;
-            for (k, extent) in k.iter_mut().zip(&self.extent) {
-                *k = rest % extent;
-                rest /= extent;
-            }
+            let k = self.block_coords(cell);
             for offset in indices([0; D], [2 * REACH + 1; D]) {
                 let mut idx = 0;
                 let mut inside = true;
@@ -343,16 +355,20 @@ pub fn inside<const D: usize>(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
+
+    /// A seeded uniform generator on [0, 1) (a 64-bit LCG) for test layouts.
+    pub(crate) fn random(mut seed: u64) -> impl FnMut() -> Real {
+        move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+            (seed >> 11) as Real / (1u64 << 53) as Real
+        }
+    }
 
     #[test]
     fn finds_exactly_the_brute_force_neighbours() {
-        let mut seed: u64 = 7;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
-            (seed >> 11) as Real / (1u64 << 53) as Real
-        };
+        let mut rnd = random(7);
         let pts: Vec<Vector<3>> = (0..2000)
             .map(|_| Vector::<3>::new(rnd(), rnd() * 0.5, rnd() * 0.3))
             .collect();
@@ -440,11 +456,7 @@ mod tests {
 
     #[test]
     fn periodic_grid_finds_the_neighbours_across_the_seam() {
-        let mut seed: u64 = 3;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
-            (seed >> 11) as Real / (1u64 << 53) as Real
-        };
+        let mut rnd = random(3);
         let length = 1.0;
         let pts: Vec<Vector<2>> = (0..1500)
             .map(|_| Vector::<2>::new(rnd() * length, rnd() * 0.3))

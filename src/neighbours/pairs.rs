@@ -42,17 +42,6 @@ impl<const D: usize> CellList<D> {
         self.cell_start[cell] as usize
     }
 
-    /// The coordinates within the occupied block of its cell `cell`.
-    fn block_coords(&self, cell: usize) -> [usize; D] {
-        let mut k = [0usize; D];
-        let mut rest = cell;
-        for (k, extent) in k.iter_mut().zip(&self.extent) {
-            *k = rest % extent;
-            rest /= extent;
-        }
-        k
-    }
-
     /// The runs of the forward half-block of the cell at block coordinates
     /// `k` (itself first), into `runs`; returns how many.
     fn forward_runs(&self, k: &[usize; D], runs: &mut [Run; MAX_RUNS]) -> usize {
@@ -125,16 +114,6 @@ impl<const D: usize> CellList<D> {
             push(0, hi - REACH - n, -length);
         }
         count
-    }
-
-    /// Index of a cell of the occupied block from its block coordinates.
-    #[inline]
-    fn linear_in_block(&self, k: &[usize; D]) -> usize {
-        let mut idx = 0;
-        for a in (0..D).rev() {
-            idx = idx * self.extent[a] + k[a];
-        }
-        idx
     }
 
     /// Calls `f(a, b, shift)` for every pair of particles of strip `s` and
@@ -247,6 +226,7 @@ fn two<A>(sums: &mut [A], a: usize, b: usize) -> (&mut A, &mut A) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::neighbours::tests::random;
     use std::sync::Mutex;
 
     /// Every pair within the radius from `for_each_pair`, as particle
@@ -305,13 +285,6 @@ mod tests {
         for (f, e) in found.iter().zip(expected) {
             assert_eq!((f.0, f.1), (e.0, e.1));
             assert!((f.2 - e.2).norm() < 1e-12, "pair {}, {}", e.0, e.1);
-        }
-    }
-
-    fn random(mut seed: u64) -> impl FnMut() -> Real {
-        move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
-            (seed >> 11) as Real / (1u64 << 53) as Real
         }
     }
 
