@@ -105,11 +105,9 @@ pub struct Integrator<const D: usize> {
     next: State<D>,
     /// The buffer of the reordering.
     seen: Vec<bool>,
-    rates: Vec<Rate<D>>,
-    /// The friction walls' push on each soil particle (`boundary`); empty
-    /// when no wall has the friction condition.
-    pushes: Vec<Vector<D>>,
-    /// The buffers of the pair sums.
+    /// Whether a wall has the friction condition (its push is wanted).
+    friction_walls: bool,
+    /// The buffers of the pair sums, the rates among them.
     buffers: Buffers<D>,
     /// Steps between reorderings of the soil by cell (None: never; for the
     /// benchmark that measures what reordering buys).
@@ -122,16 +120,13 @@ impl<const D: usize> Integrator<D> {
         let mut wall_cells = sim.cell_list();
         wall_cells.build(&sim.walls.x);
         wall_cells.mark_reach();
-        let n = sim.soil.len();
-        let friction = sim.walls.condition.contains(&WallCondition::Friction);
         Self {
             params: Parameters::of(sim.case()),
             soil_cells: sim.cell_list(),
             wall_cells,
             next: sim.soil.state.clone(),
             seen: Vec::new(),
-            rates: vec![Rate::default(); n],
-            pushes: vec![Vector::<D>::zeros(); if friction { n } else { 0 }],
+            friction_walls: sim.walls.condition.contains(&WallCondition::Friction),
             buffers: Buffers::default(),
             reorder_interval: Some(REORDER_INTERVAL),
         }
@@ -153,8 +148,8 @@ impl<const D: usize> Integrator<D> {
         }
     }
 
-    /// Fills `self.rates` for the simulation's state or, with `half_step`,
-    /// the half step's (in `self.next`).
+    /// Computes the rates (in `self.buffers`) at the simulation's state or,
+    /// with `half_step`, at the half step's (in `self.next`).
     fn evaluate(&mut self, sim: &Simulation<D>, half_step: bool) {
         let state = if half_step {
             &self.next
@@ -169,12 +164,7 @@ impl<const D: usize> Integrator<D> {
             soil_cells: &self.soil_cells,
             wall_cells: &self.wall_cells,
         };
-        Self::model(&self.params, sim).rates(
-            &around,
-            &mut self.buffers,
-            &mut self.rates,
-            &mut self.pushes,
-        );
+        Self::model(&self.params, sim).rates(&around, &mut self.buffers, self.friction_walls);
     }
 
     /// Writes the sub-step from the simulation's state into `self.next`.
@@ -183,11 +173,12 @@ impl<const D: usize> Integrator<D> {
             &sim.soil,
             &mut self.next,
             Rates {
-                rates: &self.rates,
-                pushes: &self.pushes,
+                rates: self.buffers.rates(),
+                pushes: self.buffers.pushes(),
+                rank: self.soil_cells.rank(),
                 friction: self.params.friction,
             },
-            &sim.materials,
+            &Self::model(&self.params, sim),
             dt,
             substep,
             Limits {
@@ -203,13 +194,13 @@ impl<const D: usize> Integrator<D> {
     pub fn stable_dt(&self, sim: &Simulation<D>) -> Real {
         let h = sim.kernel.h();
         let (cfl, cf) = (self.params.cfl, self.params.force_factor);
-        let soil = &sim.soil;
+        let (soil, rates, rank) = (&sim.soil, self.buffers.rates(), self.soil_cells.rank());
         (0..soil.len())
             .into_par_iter()
             .map(|i| {
                 let c = sim.materials[soil.material[i] as usize].sound_speed;
                 let by_speed = cfl * h / (c + soil.v[i].norm());
-                let a = self.rates[i].acc.norm();
+                let a = rates[rank[i] as usize].acc.norm();
                 let by_force = if a > 0.0 {
                     cf * (h / a).sqrt()
                 } else {
@@ -307,11 +298,6 @@ impl<const D: usize> Integrator<D> {
             .sum::<Real>();
         self.next.retain(&keep);
         sim.soil.retain(&keep);
-        let n = sim.soil.len();
-        self.rates.truncate(n);
-        if !self.pushes.is_empty() {
-            self.pushes.truncate(n);
-        }
     }
 
     /// Every soil particle of the state computed finite and inside the box.
@@ -392,10 +378,12 @@ enum Substep {
 }
 
 /// The rates of an evaluation: every particle's, and the friction walls'
-/// pushes with their law (empty without friction walls).
+/// pushes with their law (empty without friction walls), both in the cell
+/// list's order, `rank` giving each particle's place in it.
 struct Rates<'a, const D: usize> {
     rates: &'a [Rate<D>],
     pushes: &'a [Vector<D>],
+    rank: &'a [u32],
     friction: Option<FrictionLaw>,
 }
 
@@ -408,12 +396,14 @@ struct Limits {
 
 /// `out = from + dt * rates` for every advanced field (positions wrapped
 /// into `[0, period)` along a periodic x), the velocity with basal friction
-/// applied (`boundary`) before it moves the particle.
+/// applied (`boundary`) before it moves the particle, the stress with the
+/// rate of `model` at the state the rates were evaluated at: `from` for the
+/// half step, the half step (in `out`) for the full one.
 fn advance<const D: usize>(
     from: &Soil<D>,
     out: &mut State<D>,
     rates: Rates<'_, D>,
-    materials: &[crate::material::DruckerPrager],
+    model: &Model<'_, D>,
     dt: Real,
     substep: Substep,
     limits: Limits,
@@ -435,9 +425,17 @@ fn advance<const D: usize>(
         .into_par_iter()
         .enumerate()
         .for_each(|(i, (x, v, rho, sigma, adps))| {
-            let r = &rates.rates[i];
+            let k = rates.rank[i] as usize;
+            let r = &rates.rates[k];
+            let material = &model.materials[from.material[i] as usize];
+            let (sigma_at, v_at) = if full {
+                (*sigma, *v)
+            } else {
+                (from.sigma[i], from.v[i])
+            };
+            let (dsigma, dlambda) = model.stress_rate(r, material, &sigma_at.tensor(), v_at.norm());
             let mut v_new = from.v[i] + r.acc * dt;
-            if let (Some(law), Some(push)) = (rates.friction, rates.pushes.get(i)) {
+            if let (Some(law), Some(push)) = (rates.friction, rates.pushes.get(k)) {
                 v_new = law.slide(v_new, push, dt);
             }
             *x = from.x[i]
@@ -450,14 +448,10 @@ fn advance<const D: usize>(
                 x[0] = x[0].rem_euclid(length);
             }
             *v = v_new;
-            let m = materials[from.material[i] as usize].at_speed(v_new.norm());
+            let m = material.at_speed(v_new.norm());
             *rho = (from.rho[i] + r.drho * dt).max(min_density_ratio * m.density);
-            *sigma = Sym3::from(&m.admissible(&from.sigma[i].add_scaled(&r.dsigma, dt).tensor()));
-            *adps = from.adps[i]
-                + if full {
-                    r.dlambda * dt * inv_sqrt3
-                } else {
-                    0.0
-                };
+            let trial = from.sigma[i].add_scaled(&Sym3::from(&dsigma), dt);
+            *sigma = Sym3::from(&m.admissible(&trial.tensor()));
+            *adps = from.adps[i] + if full { dlambda * dt * inv_sqrt3 } else { 0.0 };
         });
 }

@@ -3,7 +3,7 @@
 //! what one pass over a particle's wall neighbours sums (`physics`; the
 //! soil pairs go through `neighbours::CellList::for_each_pair` instead).
 
-use crate::space::{Matrix, Real, Vector};
+use crate::space::{Matrix, Real, SymD, Vector};
 
 /// One side of a pair, as the pair function sees it.
 #[derive(Clone, Copy, Debug)]
@@ -13,7 +13,7 @@ pub struct Side<const D: usize> {
     /// The volume `V = m/rho` (the mass is `rho V`).
     pub(crate) volume: Real,
     /// The in-plane stress.
-    pub(crate) stress: Matrix<D>,
+    pub(crate) stress: SymD<D>,
     /// Index into the material table (sound speed, viscosity alpha).
     pub(crate) material: u16,
     /// Index of the particle's artificial stress in `physics::Buffers::arts`, or

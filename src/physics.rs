@@ -21,7 +21,7 @@ use crate::material::DruckerPrager;
 use crate::neighbours::CellList;
 use crate::pair::{PairSum, Side};
 use crate::particles::{Soil, State};
-use crate::space::{Matrix, Real, Sym3, Tensor3, Vector, embed, in_plane, symmetric_eigen};
+use crate::space::{Matrix, Real, SymD, Tensor3, Vector, embed, in_plane, symmetric_eigen};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -65,48 +65,24 @@ pub struct Model<'a, const D: usize> {
     pub relax_isolated: bool,
 }
 
-/// The time derivatives of one soil particle.
+/// The time derivatives of one soil particle at the state evaluated: the
+/// pair sums over its neighbours, soil then walls. The density rate, the
+/// acceleration `dv_i/dt = sum_j m_j f_ij + g` with `f_ij = [(sigma_i +
+/// sigma_j)/(rho_i rho_j) - Pi_ij I + F_ij^n (R_i + R_j)] grad_i W_ij`, the
+/// bracket of the momentum equation (`f_ji = -f_ij`, so one pair's bracket
+/// serves both particles), and the velocity gradient, from which
+/// `Model::stress_rate` gives the stress rate where the step is taken.
 #[derive(Clone, Copy, Debug)]
 pub struct Rate<const D: usize> {
     pub drho: Real,
+    pub grad_v: Matrix<D>,
     pub acc: Vector<D>,
-    pub dsigma: Sym3,
-    /// Plastic multiplier rate (for the accumulated plastic strain).
-    pub dlambda: Real,
+    /// How many soil neighbours it has (none: the isolated-stress
+    /// relaxation sheds its stress).
+    pub neighbours: u32,
 }
 
 impl<const D: usize> Default for Rate<D> {
-    fn default() -> Self {
-        Self {
-            drho: 0.0,
-            acc: Vector::<D>::zeros(),
-            dsigma: Sym3::default(),
-            dlambda: 0.0,
-        }
-    }
-}
-
-/// `Side::art` of a particle without artificial stress.
-const NO_ART: u32 = u32::MAX;
-/// `Side::art` of a particle the cheap test could not clear (pre-pass only).
-const MAYBE_ART: u32 = u32::MAX - 1;
-
-/// Running sums of particle i over its neighbours: density rate, velocity
-/// gradient and acceleration, `dv_i/dt = sum_j m_j f_ij` (gravity aside)
-/// with `f_ij = [(sigma_i + sigma_j)/(rho_i rho_j) - Pi_ij I +
-/// F_ij^n (R_i + R_j)] grad_i W_ij`, the bracket of the momentum equation:
-/// `f_ji = -f_ij`, so one pair's bracket serves both particles.
-#[derive(Clone, Copy)]
-struct PairSums<const D: usize> {
-    drho: Real,
-    grad_v: Matrix<D>,
-    acc: Vector<D>,
-    /// How many neighbours were added (the soil ones, before the walls,
-    /// tell the isolated-stress relaxation which particles are alone).
-    neighbours: u32,
-}
-
-impl<const D: usize> Default for PairSums<D> {
     fn default() -> Self {
         Self {
             drho: 0.0,
@@ -117,7 +93,7 @@ impl<const D: usize> Default for PairSums<D> {
     }
 }
 
-impl<const D: usize> PairSums<D> {
+impl<const D: usize> Rate<D> {
     /// Adds neighbour j, with `grad = grad_i W_ij`, `v_ij = v_i - v_j` and
     /// the bracket `f_ij`. Pair ij adds to j what it adds to i with `grad`,
     /// `v_ij` and `f_ij` reversed.
@@ -127,9 +103,13 @@ impl<const D: usize> PairSums<D> {
         self.drho += mass * vij.dot(grad);
         self.grad_v += Model::velocity_gradient(vij, j, grad);
         self.acc += f * mass;
-        self.neighbours += 1;
     }
 }
+
+/// `Side::art` of a particle without artificial stress.
+const NO_ART: u32 = u32::MAX;
+/// `Side::art` of a particle the cheap test could not clear (pre-pass only).
+const MAYBE_ART: u32 = u32::MAX - 1;
 
 /// The sums of soil particle i: those of its soil neighbours (the pair
 /// pass), to which its wall neighbours are added.
@@ -138,7 +118,7 @@ struct Sums<'a, 'm, const D: usize> {
     pairs: &'a MaterialPairs,
     me: Side<D>,
     my_art: Option<&'a Matrix<D>>,
-    sums: PairSums<D>,
+    sums: Rate<D>,
     /// The acceleration before the wall neighbours were added.
     before_walls: Vector<D>,
     /// The sum of the normals of the friction walls in the support.
@@ -230,8 +210,11 @@ fn compressed<const D: usize>(s: &Matrix<D>) -> bool {
 pub struct Buffers<const D: usize> {
     sides: Vec<Side<D>>,
     positions: Vec<Vector<D>>,
-    /// Each particle's sums over its soil neighbours.
-    sums: Vec<PairSums<D>>,
+    /// Each particle's rates (its sums over its neighbours).
+    rates: Vec<Rate<D>>,
+    /// The friction walls' push on each particle (`boundary`); empty in a
+    /// case without friction walls.
+    pushes: Vec<Vector<D>>,
     /// The particles that may carry artificial stress, and their `R`.
     stretched: Vec<u32>,
     arts: Vec<Matrix<D>>,
@@ -309,7 +292,7 @@ impl<const D: usize> Model<'_, D> {
     }
 
     /// Adds pair ij of soil particles, at `x_ij = x_i - x_j`, to the sums of
-    /// both (`PairSums`), `Pi_ij` the viscosity and the dissipative pressure
+    /// both (`Rate`), `Pi_ij` the viscosity and the dissipative pressure
     /// jump `p_ij/(rho_i rho_j)`.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
@@ -320,8 +303,8 @@ impl<const D: usize> Model<'_, D> {
         r2: Real,
         (i, art_i): (&Side<D>, Option<&Matrix<D>>),
         (j, art_j): (&Side<D>, Option<&Matrix<D>>),
-        sum_i: &mut PairSums<D>,
-        sum_j: &mut PairSums<D>,
+        sum_i: &mut Rate<D>,
+        sum_j: &mut Rate<D>,
     ) {
         let (r, _, grad) = self.gradient(xij, r2);
         let vij = i.v - j.v;
@@ -338,12 +321,14 @@ impl<const D: usize> Model<'_, D> {
             let p = riemann_jump(pair.sound_speed, rho, vx / r, d.riemann_limiter);
             pi += p * inv_rho2;
         }
-        let mut f = (i.stress + j.stress) * grad * inv_rho2 - grad * pi;
+        let mut f = (i.stress + j.stress).apply(&grad) * inv_rho2 - grad * pi;
         if let Some(art) = self.artificial_stress_term(r, &grad, art_i, art_j) {
             f += art;
         }
         sum_i.add(&grad, &vij, j, &f);
         sum_j.add(&-grad, &-vij, i, &-f);
+        sum_i.neighbours += 1;
+        sum_j.neighbours += 1;
     }
 
     /// Adds the wall image j at `x_ij` to soil particle i's sums: the pair
@@ -366,9 +351,9 @@ impl<const D: usize> Model<'_, D> {
         let mut stress = i.stress + j.stress;
         if self.wall_pressure == WallPressure::Hydrostatic {
             let p = boundary::hydrostatic_pressure(i.rho, &self.gravity, xij);
-            stress -= Matrix::<D>::identity() * p;
+            stress = stress.minus_pressure(p);
         }
-        let mut f = stress * grad / (i.rho * j.rho);
+        let mut f = stress.apply(&grad) / (i.rho * j.rho);
         let vx = vij.dot(xij);
         if d.wall_viscosity && self.viscosity.acts_on(vx) {
             let pair = sums.pairs.get(i.material, j.material);
@@ -429,7 +414,7 @@ impl<const D: usize> Model<'_, D> {
             .sides
             .par_iter_mut()
             .zip(buffers.viscous.par_iter())
-            .for_each(|(side, v)| side.stress += v.0);
+            .for_each(|(side, v)| side.stress = side.stress + SymD::from_upper(&v.0));
         buffers
             .viscous
             .par_iter()
@@ -482,7 +467,7 @@ impl<const D: usize> Model<'_, D> {
                     v: state.v[j],
                     rho: state.rho[j],
                     volume,
-                    stress: sigma,
+                    stress: SymD::from_upper(&sigma),
                     material: soil.material[j],
                     art: if eps == 0.0 || compressed(&sigma) {
                         NO_ART
@@ -499,83 +484,113 @@ impl<const D: usize> Model<'_, D> {
         self.gather_artificial_stress(around, buffers);
     }
 
-    /// Computes every soil particle's rates at the current state, and into
-    /// `pushes` (unless it is empty: a case without friction walls) the push
-    /// of the friction walls on each (`boundary`). The cell lists of `around`
-    /// must have been built over its particles.
-    pub fn rates(
-        &self,
-        around: &Neighbourhood<'_, D>,
-        buffers: &mut Buffers<D>,
-        out: &mut [Rate<D>],
-        pushes: &mut [Vector<D>],
-    ) {
-        let (soil, state) = (around.soil, around.state);
+    /// Sums every soil particle's soil neighbours into `buffers.rates`, in
+    /// the soil cell list's order (each pair once, `CellList::for_each_pair`).
+    fn soil_sums(&self, around: &Neighbourhood<'_, D>, buffers: &mut Buffers<D>) {
         self.gather_sides(around, buffers);
         buffers.max_kinematic_viscosity = if self.materials.iter().any(|m| m.mu_i.is_some()) {
             self.add_viscous_stress(around, buffers)
         } else {
             0.0
         };
-        let h = self.kernel.h();
-        let support = self.kernel.support();
-        buffers.pairs.fill::<D>(self.materials, self.viscosity, h);
+        buffers
+            .pairs
+            .fill::<D>(self.materials, self.viscosity, self.kernel.h());
         let (pairs, sides, arts) = (&buffers.pairs, &buffers.sides, &buffers.arts);
-        buffers.sums.clear();
-        buffers.sums.resize(sides.len(), PairSums::default());
+        buffers.rates.clear();
+        buffers.rates.resize(sides.len(), Rate::default());
         let art = |side: &Side<D>| arts.get(side.art as usize);
         let pair = |xab: &Vector<D>, r2, a: usize, b: usize, sa: &mut _, sb: &mut _| {
             let (i, j) = (&sides[a], &sides[b]);
             self.soil_pair(pairs, xab, r2, (i, art(i)), (j, art(j)), sa, sb);
         };
-        let (positions, sums) = (&buffers.positions, &mut buffers.sums);
+        let support = self.kernel.support();
+        let (positions, rates) = (&buffers.positions, &mut buffers.rates);
         around
             .soil_cells
-            .for_each_pair(positions, support, sums, &pair);
-        let (rank, sums) = (around.soil_cells.rank(), &buffers.sums);
-        let friction = !pushes.is_empty();
-        let rate = |i: usize| {
-            let k = rank[i] as usize;
+            .for_each_pair(positions, support, rates, &pair);
+    }
+
+    /// Computes every soil particle's rates at the current state into
+    /// `buffers` (`Buffers::rates`), and with `friction` (a case with
+    /// friction walls) the push of the friction walls on each. The cell
+    /// lists of `around` must have been built over its particles.
+    pub fn rates(&self, around: &Neighbourhood<'_, D>, buffers: &mut Buffers<D>, friction: bool) {
+        self.soil_sums(around, buffers);
+        let support = self.kernel.support();
+        let (pairs, sides, arts) = (&buffers.pairs, &buffers.sides, &buffers.arts);
+        let order = around.soil_cells.order();
+        let add_walls = |k: usize, rate: &mut Rate<D>| {
             let me = sides[k];
             let mut sums = Sums {
                 model: self,
                 pairs,
                 me,
-                my_art: art(&me),
-                sums: sums[k],
+                my_art: arts.get(me.art as usize),
+                sums: *rate,
                 before_walls: Vector::<D>::zeros(),
                 friction_normal: Vector::<D>::zeros(),
                 friction,
                 wall_normal: Vector::<D>::zeros(),
             };
-            let alone = sums.sums.neighbours == 0;
-            around.add_walls(i, &me, sums.my_art, support, &mut sums);
-            let material = &self.materials[soil.material[i] as usize];
-            let sigma = state.sigma[i].tensor();
-            let (dsigma, dlambda) = if self.relax_isolated && alone {
-                (sigma * (-material.sound_speed / h), 0.0)
-            } else {
-                let grad_v = embed(&sums.sums.grad_v);
-                material.at_speed(me.v.norm()).stress_rate(&sigma, &grad_v)
-            };
-            let rate = Rate {
-                drho: sums.sums.drho,
-                acc: sums.sums.acc + self.gravity,
-                dsigma: Sym3::from(&dsigma),
-                dlambda,
-            };
-            (rate, sums.friction_push())
+            around.add_walls(order[k] as usize, &me, sums.my_art, support, &mut sums);
+            *rate = sums.sums;
+            rate.acc += self.gravity;
+            sums.friction_push()
         };
-        if pushes.is_empty() {
-            out.par_iter_mut()
-                .enumerate()
-                .for_each(|(i, out)| *out = rate(i).0);
-        } else {
-            out.par_iter_mut()
+        let (rates, pushes) = (&mut buffers.rates, &mut buffers.pushes);
+        pushes.clear();
+        if friction {
+            pushes.resize(rates.len(), Vector::<D>::zeros());
+            rates
+                .par_iter_mut()
                 .zip(pushes.par_iter_mut())
                 .enumerate()
-                .for_each(|(i, (out, push))| (*out, *push) = rate(i));
+                .for_each(|(k, (rate, push))| *push = add_walls(k, rate));
+        } else {
+            rates.par_iter_mut().enumerate().for_each(|(k, rate)| {
+                add_walls(k, rate);
+            });
         }
+    }
+
+    /// The stress rate `dsigma/dt` and plastic multiplier rate of a particle
+    /// of `material` with `rate`, at stress `sigma` and `speed`
+    /// (`DruckerPrager::stress_rate` with the velocity gradient of `rate`),
+    /// or, with the isolated-stress relaxation and no soil neighbour,
+    /// `-sigma c_s/h`.
+    #[inline]
+    pub fn stress_rate(
+        &self,
+        rate: &Rate<D>,
+        material: &DruckerPrager,
+        sigma: &Tensor3,
+        speed: Real,
+    ) -> (Tensor3, Real) {
+        if self.relax_isolated && rate.neighbours == 0 {
+            return (sigma * (-material.sound_speed / self.kernel.h()), 0.0);
+        }
+        material
+            .at_speed(speed)
+            .stress_rate(sigma, &embed(&rate.grad_v))
+    }
+}
+
+impl<const D: usize> Buffers<D> {
+    /// What the buffers hold per soil particle.
+    pub const BYTES_PER_PARTICLE: usize =
+        size_of::<Side<D>>() + size_of::<Vector<D>>() + size_of::<Rate<D>>();
+
+    /// Every soil particle's rates from the last evaluation, in the soil
+    /// cell list's order (`CellList::rank` finds a particle's).
+    pub fn rates(&self) -> &[Rate<D>] {
+        &self.rates
+    }
+
+    /// The friction walls' push on each particle, in the same order; empty
+    /// in a case without friction walls.
+    pub fn pushes(&self) -> &[Vector<D>] {
+        &self.pushes
     }
 }
 
@@ -585,6 +600,7 @@ mod tests {
     use crate::integrator::{Integrator, Parameters};
     use crate::scene::Scene;
     use crate::simulation::Simulation;
+    use crate::space::Sym3;
 
     /// The pair pass adds to each particle what a gather over all the other
     /// particles adds (each pair's i side of `soil_pair`, brute force): so
@@ -620,13 +636,7 @@ mod tests {
         };
         let n = sim.soil.len();
         let mut buffers = Buffers::default();
-        let mut out = vec![Rate::default(); n];
-        model.rates(
-            &around,
-            &mut buffers,
-            &mut out,
-            &mut vec![Vector::<2>::zeros(); n],
-        );
+        model.soil_sums(&around, &mut buffers);
         assert!(
             !buffers.arts.is_empty(),
             "some particles carry artificial stress"
@@ -637,9 +647,9 @@ mod tests {
             (s, buffers.arts.get(s.art as usize))
         };
         let s2 = model.kernel.support().powi(2);
-        let expected: Vec<PairSums<2>> = (0..n)
+        let expected: Vec<Rate<2>> = (0..n)
             .map(|i| {
-                let (mut sum, mut ignored) = (PairSums::default(), PairSums::default());
+                let (mut sum, mut ignored) = (Rate::default(), Rate::default());
                 for j in (0..n).filter(|&j| j != i) {
                     let xij = sim.soil.x[i] - sim.soil.x[j];
                     let r2 = xij.norm_squared();
@@ -651,7 +661,7 @@ mod tests {
                 sum
             })
             .collect();
-        type Field = fn(&PairSums<2>) -> Vec<Real>;
+        type Field = fn(&Rate<2>) -> Vec<Real>;
         let fields: [(&str, Field); 3] = [
             ("drho", |s| vec![s.drho]),
             ("grad_v", |s| s.grad_v.iter().copied().collect()),
@@ -665,7 +675,7 @@ mod tests {
                 .fold(0.0, Real::max);
             assert!(scale > 0.0, "{name}");
             for i in 0..n {
-                let got = &buffers.sums[rank[i] as usize];
+                let got = &buffers.rates[rank[i] as usize];
                 assert_eq!(
                     got.neighbours, expected[i].neighbours,
                     "particle {i}'s neighbours"

@@ -2,12 +2,13 @@
 //! and an estimate of the run's steps, wall time and memory, from three
 //! timed steps; nothing is written.
 
+use crate::boundary::WallCondition;
 use crate::case::Case;
 use crate::integrator::Integrator;
-use crate::physics::Rate;
+use crate::physics::Buffers;
 use crate::scene::Scene;
 use crate::simulation::Simulation;
-use crate::space::{InDimension, Matrix, Real, Tensor3, Vector, dispatch};
+use crate::space::{InDimension, Real, Sym3, Vector, dispatch};
 use std::fmt;
 use std::time::Instant;
 
@@ -53,15 +54,12 @@ fn plan<const D: usize>(case: &Case) -> Result<Plan, String> {
     let per_step = start.elapsed().as_secs_f64() / 3.0;
     let dt = sim.dt;
     let steps = (case.time.end / dt).ceil() as u64;
-    let per_soil = 2
-        * (std::mem::size_of::<Vector<D>>() * 3
-            + std::mem::size_of::<Tensor3>()
-            + 3 * std::mem::size_of::<Real>()
-            + 2)
-        + std::mem::size_of::<Rate<D>>()
-        + std::mem::size_of::<Matrix<D>>()
-        + 8;
-    let per_wall = 2 * std::mem::size_of::<Vector<D>>() + 8;
+    // What a step holds: the soil and the integrator's copy of its state,
+    // the pair loops' buffers, two indices of the cell list per particle.
+    let state = 2 * size_of::<Vector<D>>() + 2 * size_of::<Real>() + size_of::<Sym3>();
+    let soil = state + size_of::<Vector<D>>() + size_of::<Real>() + size_of::<u16>() + 4;
+    let per_soil = soil + state + Buffers::<D>::BYTES_PER_PARTICLE + 8;
+    let per_wall = 2 * size_of::<Vector<D>>() + size_of::<WallCondition>() + 8;
     Ok(Plan {
         case: case.clone(),
         soil: sim.soil.len(),

@@ -81,6 +81,80 @@ impl std::ops::Index<(usize, usize)> for Sym3 {
     }
 }
 
+/// A symmetric D x D tensor stored as its diagonal and the entries above
+/// it, `upper = (xy, xz, yz)` in 3D and `(xz, unused)` in 2D: the in-plane
+/// stress the pair loops read of each particle (48 bytes in 3D where a
+/// `Matrix<3>` takes 72; as much as a `Matrix<2>` in 2D).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SymD<const D: usize> {
+    diag: Vector<D>,
+    upper: Vector<D>,
+}
+
+impl<const D: usize> SymD<D> {
+    /// Entry (r, c).
+    #[inline(always)]
+    fn at(&self, r: usize, c: usize) -> Real {
+        match r.cmp(&c) {
+            std::cmp::Ordering::Equal => self.diag[r],
+            _ => self.upper[r + c - 1],
+        }
+    }
+
+    /// The upper triangle of `m` (a symmetric `m` loses nothing).
+    #[inline(always)]
+    pub fn from_upper(m: &Matrix<D>) -> Self {
+        let mut upper = Vector::<D>::zeros();
+        for r in 0..D {
+            for c in r + 1..D {
+                upper[r + c - 1] = m[(r, c)];
+            }
+        }
+        Self {
+            diag: m.diagonal(),
+            upper,
+        }
+    }
+
+    /// The full matrix.
+    #[inline(always)]
+    pub fn matrix(&self) -> Matrix<D> {
+        Matrix::<D>::from_fn(|r, c| self.at(r, c))
+    }
+
+    /// `self - p I`.
+    #[inline(always)]
+    pub fn minus_pressure(&self, p: Real) -> Self {
+        Self {
+            diag: self.diag.add_scalar(-p),
+            upper: self.upper,
+        }
+    }
+
+    /// `self v`, row by row as `Matrix * Vector` sums it.
+    #[inline(always)]
+    pub fn apply(&self, v: &Vector<D>) -> Vector<D> {
+        Vector::<D>::from_fn(|r, _| {
+            let mut sum = self.at(r, 0) * v[0];
+            for c in 1..D {
+                sum += self.at(r, c) * v[c];
+            }
+            sum
+        })
+    }
+}
+
+impl<const D: usize> std::ops::Add for SymD<D> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, b: Self) -> Self {
+        Self {
+            diag: self.diag + b.diag,
+            upper: self.upper + b.upper,
+        }
+    }
+}
+
 /// Embeds a D x D tensor in the top-left block of a 3x3 tensor (zero elsewhere):
 /// a plane-strain velocity gradient has no out-of-plane components.
 pub fn embed<const D: usize>(m: &Matrix<D>) -> Tensor3 {
@@ -213,6 +287,36 @@ mod tests {
 
     fn reconstruct<const D: usize>(eta: &Vector<D>, q: &Matrix<D>) -> Matrix<D> {
         q * Matrix::<D>::from_diagonal(eta) * q.transpose()
+    }
+
+    /// The symmetric storage holds a symmetric matrix exactly, and its
+    /// product, sum and pressure shift are bit for bit the full matrix's.
+    fn symmetric_storage_is_exact<const D: usize>() {
+        let mut u = crate::neighbours::tests::random(3 + D as u64);
+        let mut rnd = move || u() - 0.5;
+        for _ in 0..1000 {
+            let (a, b) = (
+                Matrix::<D>::from_fn(|_, _| rnd()),
+                Matrix::<D>::from_fn(|_, _| rnd()),
+            );
+            let (a, b) = (a + a.transpose(), b + b.transpose());
+            let v = Vector::<D>::from_fn(|_, _| rnd());
+            let (sa, sb) = (SymD::from_upper(&a), SymD::from_upper(&b));
+            assert_eq!(sa.matrix(), a);
+            assert_eq!(sa.apply(&v), a * v);
+            assert_eq!((sa + sb).matrix(), a + b);
+            let p = v[0];
+            assert_eq!(
+                sa.minus_pressure(p).matrix(),
+                a - Matrix::<D>::identity() * p
+            );
+        }
+    }
+
+    #[test]
+    fn symmetric_storage_is_exact_in_2d_and_3d() {
+        symmetric_storage_is_exact::<2>();
+        symmetric_storage_is_exact::<3>();
     }
 
     #[test]

@@ -11,7 +11,7 @@
 use super::{WallCondition, Walls};
 use crate::neighbours::{CellList, inside};
 use crate::pair::{PairSum, Side};
-use crate::space::{Matrix, Real, Vector};
+use crate::space::{Matrix, Real, SymD, Vector};
 
 impl<const D: usize> Side<D> {
     /// The no-slip image (the same for every wall particle).
@@ -30,7 +30,7 @@ impl<const D: usize> Side<D> {
         Side {
             v: m * self.v,
             volume: wall_volume,
-            stress: m * self.stress * m,
+            stress: SymD::from_upper(&(m * self.stress.matrix() * m)),
             ..*self
         }
     }

@@ -47,7 +47,6 @@ pub struct CellList<const D: usize> {
     cell_start: Vec<u32>,
     /// Particle indices ordered by cell (stable: by index within a cell).
     sorted: Vec<u32>,
-    cell_of: Vec<u32>,
     /// The position of each particle in `sorted`.
     rank: Vec<u32>,
     /// One bit per cell of the occupied block: a particle lies within
@@ -72,7 +71,6 @@ impl<const D: usize> CellList<D> {
             extent: [0; D],
             cell_start: vec![0],
             sorted: Vec::new(),
-            cell_of: Vec::new(),
             rank: Vec::new(),
             reach: Vec::new(),
         }
@@ -156,14 +154,14 @@ impl<const D: usize> CellList<D> {
             self.extent[a] = hi[a].max(lo[a]) - lo[a] + 1;
         }
         let n_cells: usize = self.extent.iter().product();
-        self.cell_of.resize(n, 0);
         self.sorted.resize(n, 0);
         self.rank.resize(n, 0);
         self.cell_start.clear();
         self.cell_start.resize(n_cells + 1, 0);
+        // `rank` holds each particle's cell until the fill below.
         for (i, x) in positions.iter().enumerate() {
             let c = self.linear(&self.coords(x)) as u32;
-            self.cell_of[i] = c;
+            self.rank[i] = c;
             self.cell_start[c as usize + 1] += 1;
         }
         for c in 1..self.cell_start.len() {
@@ -171,7 +169,7 @@ impl<const D: usize> CellList<D> {
         }
         // Fill with a moving cursor per cell; `cell_start` is restored after.
         for i in 0..n {
-            let c = self.cell_of[i] as usize;
+            let c = self.rank[i] as usize;
             self.sorted[self.cell_start[c] as usize] = i as u32;
             self.rank[i] = self.cell_start[c];
             self.cell_start[c] += 1;
