@@ -15,7 +15,7 @@
 //! viscous limit of mu(I)), from the rates at the start of the step, and
 //! never steps past a stage time or an output time.
 
-use crate::boundary::{FrictionLaw, WallCondition, WallPressure, contact};
+use crate::boundary::{self, FrictionLaw, WallCondition, WallPressure, contact};
 use crate::case::{Case, Setup};
 use crate::dissipation::{Dissipation, Viscosity};
 use crate::neighbours::CellList;
@@ -54,6 +54,9 @@ pub struct Parameters<const D: usize> {
     pub dx: Real,
     /// The friction law of friction walls and of the terrain contact.
     pub friction: Option<FrictionLaw>,
+    /// The time over which friction's normal load follows the walls'
+    /// push, s (`boundary.load_time`, resolved by the simulation).
+    pub load_time: Real,
     /// The pressure of the wall images.
     pub wall_pressure: WallPressure,
     /// A tank's walls, for the contact.
@@ -75,6 +78,7 @@ impl<const D: usize> Parameters<D> {
             period: case.period(),
             dx: case.resolution.dx,
             friction: case.boundary.friction,
+            load_time: case.boundary.load_time.unwrap_or(0.0),
             wall_pressure: case.boundary.wall_pressure,
             tank: match case.setup() {
                 Setup::Tank { domain, .. } => Some(contact::Tank::new(
@@ -177,6 +181,7 @@ impl<const D: usize> Integrator<D> {
                 pushes: self.buffers.pushes(),
                 rank: self.soil_cells.rank(),
                 friction: self.params.friction,
+                load_time: self.params.load_time,
             },
             &Self::model(&self.params, sim),
             dt,
@@ -231,6 +236,7 @@ impl<const D: usize> Integrator<D> {
         sim.apply_stages();
         self.reorder_when_due(sim);
         self.evaluate(sim, false);
+        self.start_loads(sim);
         let mut dt = self.stable_dt(sim);
         // The clock lands exactly on the first of these times the step reaches.
         let mut lands_on = None;
@@ -261,6 +267,18 @@ impl<const D: usize> Integrator<D> {
         sim.steps += 1;
         sim.dt = dt;
         Ok(())
+    }
+
+    /// With friction walls, a run's first step starts every particle's
+    /// normal load (`State::load`) at the walls' push then.
+    fn start_loads(&mut self, sim: &mut Simulation<D>) {
+        let n = sim.soil.len();
+        if !self.friction_walls || sim.soil.load.len() == n {
+            return;
+        }
+        let (pushes, rank) = (self.buffers.pushes(), self.soil_cells.rank());
+        sim.soil.load = (0..n).map(|i| pushes[rank[i] as usize].norm()).collect();
+        self.next.load.resize(n, 0.0);
     }
 
     /// Stores the soil in cell order when the step count is due: the pair
@@ -378,13 +396,14 @@ enum Substep {
 }
 
 /// The rates of an evaluation: every particle's, and the friction walls'
-/// pushes with their law (empty without friction walls), both in the cell
-/// list's order, `rank` giving each particle's place in it.
+/// pushes with their law and load time (empty without friction walls),
+/// both in the cell list's order, `rank` giving each particle's place in it.
 struct Rates<'a, const D: usize> {
     rates: &'a [Rate<D>],
     pushes: &'a [Vector<D>],
     rank: &'a [u32],
     friction: Option<FrictionLaw>,
+    load_time: Real,
 }
 
 /// What bounds the advanced state: the period along a periodic x, and the
@@ -396,9 +415,10 @@ struct Limits {
 
 /// `out = from + dt * rates` for every advanced field (positions wrapped
 /// into `[0, period)` along a periodic x), the velocity with basal friction
-/// applied (`boundary`) before it moves the particle, the stress with the
-/// rate of `model` at the state the rates were evaluated at: `from` for the
-/// half step, the half step (in `out`) for the full one.
+/// applied (`boundary::friction`: the normal load relaxed toward the
+/// evaluated push first, `relax_load`) before it moves the particle, the
+/// stress with the rate of `model` at the state the rates were evaluated
+/// at: `from` for the half step, the half step (in `out`) for the full one.
 fn advance<const D: usize>(
     from: &Soil<D>,
     out: &mut State<D>,
@@ -415,6 +435,14 @@ fn advance<const D: usize>(
     let full = substep == Substep::Full;
     let dt = if full { dt } else { 0.5 * dt };
     let inv_sqrt3 = 1.0 / (3.0 as Real).sqrt();
+    if !rates.pushes.is_empty() {
+        let keep = (-dt / rates.load_time).exp();
+        out.load.par_iter_mut().enumerate().for_each(|(i, load)| {
+            let push = rates.pushes[rates.rank[i] as usize].norm();
+            *load = boundary::friction::relax_load(from.load[i], push, keep);
+        });
+    }
+    let loads = &out.load;
     (
         out.x.par_iter_mut(),
         out.v.par_iter_mut(),
@@ -436,7 +464,7 @@ fn advance<const D: usize>(
             let (dsigma, dlambda) = model.stress_rate(r, material, &sigma_at.tensor(), v_at.norm());
             let mut v_new = from.v[i] + r.acc * dt;
             if let (Some(law), Some(push)) = (rates.friction, rates.pushes.get(k)) {
-                v_new = law.slide(v_new, push, dt);
+                v_new = law.slide(v_new, &boundary::friction::loaded(push, loads[i]), dt);
             }
             *x = from.x[i]
                 + if full {

@@ -15,6 +15,10 @@ pub struct State<const D: usize> {
     pub sigma: Vec<Sym3>,
     /// Accumulated deviatoric plastic strain.
     pub adps: Vec<Real>,
+    /// The normal load basal friction acts on, `N` of `boundary::friction`
+    /// (an acceleration, m/s^2; zero out of contact); empty in a case
+    /// without friction walls.
+    pub load: Vec<Real>,
 }
 
 /// Moving (soil) particles: their state (read through `Deref`: `soil.x`)
@@ -53,6 +57,7 @@ impl<const D: usize> State<D> {
         retain(&mut self.rho, keep);
         retain(&mut self.sigma, keep);
         retain(&mut self.adps, keep);
+        retain(&mut self.load, keep);
     }
 
     pub fn len(&self) -> usize {
@@ -88,6 +93,7 @@ impl<const D: usize> Soil<D> {
         permute(&mut s.rho, order, seen);
         permute(&mut s.sigma, order, seen);
         permute(&mut s.adps, order, seen);
+        permute(&mut s.load, order, seen);
         permute(&mut self.x0, order, seen);
         permute(&mut self.mass, order, seen);
         permute(&mut self.material, order, seen);

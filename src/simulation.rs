@@ -1,8 +1,9 @@
 //! A simulation: the particles of a case (its scene), the materials its
-//! stages have made current, and the clock. The case is read, never
-//! changed; the `integrator` advances the simulation.
+//! stages have made current, and the clock. The case is read and completed
+//! once with what only its scene tells (the basal friction's load time),
+//! never changed after; the `integrator` advances the simulation.
 
-use crate::boundary::Walls;
+use crate::boundary::{WallCondition, Walls};
 use crate::case::Case;
 use crate::kernel::Kernel;
 use crate::material::DruckerPrager;
@@ -65,7 +66,35 @@ impl<const D: usize> Simulation<D> {
         let mut cells = sim.cell_list();
         cells.build(&scene.walls.x);
         sim.walls = scene.walls.permuted(cells.order());
+        if sim.walls.condition.contains(&WallCondition::Friction) {
+            let auto = sim.default_load_time();
+            sim.case.boundary.load_time.get_or_insert(auto);
+        }
         sim
+    }
+
+    /// The default `boundary.load_time`: two crossings of the thickest
+    /// initial soil column (the most particles stacked over one plan cell
+    /// of side dx, times dx) at the slowest material's P-wave speed, the
+    /// time over which the column's normal stress settles to its weight
+    /// (`boundary::friction`).
+    fn default_load_time(&self) -> Real {
+        let dx = self.case.resolution.dx;
+        let mut columns = std::collections::HashMap::<[i64; 2], u32>::new();
+        for x in &self.soil.x {
+            let mut plan = [0i64; 2];
+            for a in 0..D - 1 {
+                plan[a] = (x[a] / dx).floor() as i64;
+            }
+            *columns.entry(plan).or_default() += 1;
+        }
+        let thickest = columns.values().copied().max().unwrap_or(1) as Real * dx;
+        let slowest = self
+            .materials
+            .iter()
+            .map(|m| m.sound_speed)
+            .fold(Real::INFINITY, Real::min);
+        2.0 * thickest / slowest
     }
 
     /// A simulation continued from a saved state: the soil, the clock and

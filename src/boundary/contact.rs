@@ -148,6 +148,7 @@ mod tests {
             rho: vec![1.0],
             sigma: vec![Default::default()],
             adps: vec![0.0],
+            load: vec![],
         }
     }
 
@@ -200,6 +201,7 @@ mod tests {
                 rho: vec![1.0],
                 sigma: vec![Default::default()],
                 adps: vec![0.0],
+                load: vec![],
             };
             super::tank(&mut s, &tank, false, dx);
             (s.x[0], s.v[0])

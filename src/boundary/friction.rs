@@ -68,6 +68,26 @@ pub(crate) fn push<const D: usize>(normal_sum: &Vector<D>, walls_part: &Vector<D
     n * walls_part.dot(&n).max(0.0)
 }
 
+/// The normal load `N` after a (sub-)step from `load` toward the push `push`
+/// just evaluated (`|N n|`, zero out of contact), `keep = exp(-dt/T)` for
+/// the load time T: the exact solution over the step of `dN/dt = (push -
+/// N)/T` with the push held (it never overshoots, whatever dt/T).
+#[inline(always)]
+pub(crate) fn relax_load(load: Real, push: Real, keep: Real) -> Real {
+    push + (load - push) * keep
+}
+
+/// The push of a friction wall with the magnitude of the relaxed normal
+/// load: `N n`, n the direction of the evaluated `push` (zero: no contact).
+#[inline(always)]
+pub(crate) fn loaded<const D: usize>(push: &Vector<D>, load: Real) -> Vector<D> {
+    let norm = push.norm();
+    if norm == 0.0 {
+        return *push;
+    }
+    push * (load / norm)
+}
+
 impl FrictionLaw {
     /// The friction coefficient at sliding speed `u`, m/s.
     pub fn mu(&self, u: Real) -> Real {

@@ -246,6 +246,11 @@ pub struct BoundarySettings {
     /// The pressure of the wall images besides the particle's own stress.
     #[serde(default)]
     pub wall_pressure: WallPressure,
+    /// The time over which the normal load that basal friction acts on
+    /// follows the friction walls' push, s (`boundary::friction`); two
+    /// P-wave crossings of the thickest initial soil column when absent.
+    #[serde(default)]
+    pub load_time: Option<Real>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -659,6 +664,9 @@ impl Case {
         ));
         if let Some(k0) = self.initial_stress.k0 {
             checks.push(("initial_stress.k0".into(), k0, Range::NonNegative));
+        }
+        if let Some(t) = self.boundary.load_time {
+            checks.push(("boundary.load_time".into(), t, Range::Positive));
         }
         if let Some(layers) = self.boundary.layers {
             checks.push((

@@ -1,0 +1,292 @@
+//! Basal friction against the sliding block (docs/PHYSICS.md section 6): a
+//! slab too strong to deform, on a plane inclined at theta, must move as a
+//! rigid block, `dv/dt = g (sin theta - mu(v) cos theta)`, for as long as
+//! it slides, and stay at rest where `mu > tan theta`. Run long enough to
+//! see the breakdown the instantaneous normal load gave (from 0.2 s in 2D,
+//! 2 s in 3D), on tank floors, on a profile terrain (2D) and on a DEM (3D),
+//! at two resolutions and two stiffnesses.
+
+mod common;
+
+use talus::boundary::FrictionLaw;
+use talus::integrator::Integrator;
+use talus::simulation::Simulation;
+use talus::space::Real;
+
+const G: Real = 9.81;
+
+/// A slab 20 mm thick on a periodic floor inclined at `slope` degrees (the
+/// test material of `COLUMN_2D`, cohesion 100 kPa), `extra` overrides.
+fn tank_slab(slope: Real, extra: &[&str]) -> Simulation<2> {
+    let mut set = vec![
+        "resolution.dx=0.0025".to_string(),
+        "domain.length=0.05".into(),
+        "domain.periodic=true".into(),
+        "column.height=0.02".into(),
+        "material.cohesion=1.0e5".into(),
+        format!("numerics.slope_angle={slope}"),
+        "boundary.condition=\"friction\"".into(),
+    ];
+    set.extend(extra.iter().map(|s| s.to_string()));
+    let set: Vec<&str> = set.iter().map(String::as_str).collect();
+    common::simulation::<2>(common::case(common::COLUMN_2D, &set))
+}
+
+/// The block's speed at `times` under `law` on `slope` degrees, from rest:
+/// `dv/dt = g (sin theta - mu(v) cos theta)` (never below zero), by RK4
+/// with 1e5 steps a second.
+fn block(law: &FrictionLaw, slope: Real, times: &[Real]) -> Vec<Real> {
+    let (s, c) = (slope.to_radians().sin(), slope.to_radians().cos());
+    let a = |v: Real| {
+        let a = G * (s - law.mu(v) * c);
+        if v > 0.0 { a } else { a.max(0.0) }
+    };
+    let (mut t, mut v, h) = (0.0, 0.0, 1e-5);
+    times
+        .iter()
+        .map(|&end| {
+            while t < end - 0.5 * h {
+                let k1 = a(v);
+                let k2 = a(v + 0.5 * h * k1);
+                let k3 = a(v + 0.5 * h * k2);
+                let k4 = a(v + h * k3);
+                v = (v + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)).max(0.0);
+                t += h;
+            }
+            v
+        })
+        .collect()
+}
+
+/// The mean velocity along `along` and the spread of the particles'
+/// velocities about it (the root mean square of `v - mean`, all components).
+fn mean_and_spread<const D: usize>(
+    sim: &Simulation<D>,
+    along: &talus::space::Vector<D>,
+) -> (Real, Real) {
+    let n = sim.soil.len() as Real;
+    let mean = sim.soil.v.iter().sum::<talus::space::Vector<D>>() / n;
+    let spread = (sim
+        .soil
+        .v
+        .iter()
+        .map(|v| (v - mean).norm_squared())
+        .sum::<Real>()
+        / n)
+        .sqrt();
+    (mean.dot(along), spread)
+}
+
+/// Runs `sim` to each of `times` and asserts the mean speed along `along`
+/// within `tolerance` of the block's `expected` (absolute below 1 % of the
+/// final speed) and the spread below 1 % of the mean; `label` names the run.
+fn assert_slides_as_the_block<const D: usize>(
+    label: &str,
+    mut sim: Simulation<D>,
+    along: talus::space::Vector<D>,
+    times: &[Real],
+    expected: &[Real],
+    tolerance: Real,
+) {
+    let mut integrator = Integrator::new(&sim);
+    let scale = expected.last().copied().unwrap_or(1.0);
+    for (&t, &e) in times.iter().zip(expected) {
+        common::run_to(&mut sim, &mut integrator, t);
+        let (v, spread) = mean_and_spread(&sim, &along);
+        println!(
+            "{label}: t {t:.2} s mean speed {v:.4} m/s, block {e:.4} ({:+.2} %), spread {:.2} %",
+            100.0 * (v - e) / e.max(1e-12),
+            100.0 * spread / v.abs().max(1e-12)
+        );
+        assert!(
+            (v - e).abs() <= tolerance * e.max(0.01 * scale),
+            "{label}: at {t} s {v} m/s against the block's {e}"
+        );
+        assert!(
+            spread <= 0.01 * v.abs().max(0.01 * scale),
+            "{label}: at {t} s the velocities spread {spread} m/s about {v}"
+        );
+    }
+}
+
+/// Coulomb mu 0.2 on 30 degrees (3.21 m/s^2) for 1 s: at dx 5 and 2.5 mm,
+/// E 1 and 10 MPa. Before the relaxed load the 2.5 mm slab stopped
+/// accelerating at 0.85 m/s (0.40 m/s at 0.5 s against 1.60), the 10 MPa
+/// one at 0.1 s.
+#[test]
+fn tank_slab_slides_as_the_coulomb_block_for_a_second() {
+    let law = FrictionLaw::Coulomb { mu: 0.2 };
+    let times = [0.25, 0.5, 0.75, 1.0];
+    let expected = block(&law, 30.0, &times);
+    let a = G * (0.5 - 0.2 * (30.0 as Real).to_radians().cos());
+    assert!((expected[3] - a).abs() < 1e-6 * a, "the block's ODE");
+    for (dx, e) in [
+        ("0.005", "1.0e6"),
+        ("0.0025", "1.0e6"),
+        ("0.005", "1.0e7"),
+        ("0.0025", "1.0e7"),
+    ] {
+        let sim = tank_slab(
+            30.0,
+            &[
+                &format!("resolution.dx={dx}"),
+                &format!("material.youngs_modulus={e}"),
+                "boundary.friction={ law = \"coulomb\", mu = 0.2 }",
+            ],
+        );
+        let along = talus::space::Vector::<2>::new(1.0, 0.0);
+        let label = format!("tank dx {dx} E {e}");
+        assert_slides_as_the_block(&label, sim, along, &times, &expected, 0.01);
+    }
+}
+
+/// The velocity-weakening laws against the block's ODE integrated
+/// numerically, within 2 %: Lucas et al. (2014) with mu_0 0.4, mu_w 0.1,
+/// U_w 1 m/s and Wang et al. (2017), on 30 degrees for 1 s. (Wang's start,
+/// held at mu 0.4255 below 0.15 m/s, is the least exact: +1.5 % at 0.25 s.)
+#[test]
+fn tank_slab_follows_the_velocity_weakening_block() {
+    let times = [0.25, 0.5, 0.75, 1.0];
+    for (key, law) in [
+        (
+            "{ law = \"lucas2014\", mu_0 = 0.4, mu_w = 0.1, u_w = 1.0 }",
+            FrictionLaw::Lucas2014 {
+                mu_0: 0.4,
+                mu_w: 0.1,
+                u_w: 1.0,
+            },
+        ),
+        ("{ law = \"wang2017\" }", FrictionLaw::Wang2017),
+    ] {
+        let expected = block(&law, 30.0, &times);
+        let sim = tank_slab(
+            30.0,
+            &["resolution.dx=0.005", &format!("boundary.friction={key}")],
+        );
+        let along = talus::space::Vector::<2>::new(1.0, 0.0);
+        assert_slides_as_the_block(&format!("{law:?}"), sim, along, &times, &expected, 0.02);
+    }
+}
+
+/// On 20 degrees with mu 0.5 (> tan 20 = 0.36) the slab stays at rest for
+/// a second: no creep, no drift.
+#[test]
+fn tank_slab_below_its_friction_angle_stays_at_rest() {
+    let mut sim = tank_slab(
+        20.0,
+        &[
+            "resolution.dx=0.005",
+            "boundary.friction={ law = \"coulomb\", mu = 0.5 }",
+        ],
+    );
+    let mut integrator = Integrator::new(&sim);
+    let x0 = sim.soil.x.clone();
+    for t in [0.25, 0.5, 0.75, 1.0] {
+        common::run_to(&mut sim, &mut integrator, t);
+        let along = sim.momentum()[0] / sim.soil.mass.iter().sum::<Real>();
+        let moved = sim
+            .soil
+            .x
+            .iter()
+            .zip(&x0)
+            .map(|(x, x0)| (x[0] - x0[0]).abs())
+            .fold(0.0, Real::max);
+        println!(
+            "at rest on 20 deg, t {t}: mean speed {along:.2e} m/s, largest move {moved:.2e} m"
+        );
+        assert!(along.abs() < 1e-3, "it slid at {along} m/s");
+        assert!(moved < 1e-4, "a particle moved {moved} m along the slope");
+    }
+}
+
+/// A slab on a 2D profile terrain inclined at 30 degrees (a field case:
+/// gravity vertical, the terrain's particles below the bed), 20 m long and
+/// 2 m thick, Coulomb mu 0.2, for 5 s, at dx 0.5 and 0.25 m.
+#[test]
+#[ignore = "fails: the slab breaks up after 2 s with mu = 0 as well (docs/validation.md, basal friction)"]
+fn profile_slab_slides_as_the_coulomb_block() {
+    let law = FrictionLaw::Coulomb { mu: 0.2 };
+    let times = [1.0, 2.5, 5.0];
+    let expected = block(&law, 30.0, &times);
+    let tan = (30.0 as Real).to_radians().tan();
+    for dx in ["0.5", "0.25"] {
+        let text = format!(
+            "name = \"profile_slab\"\ndimension = 2\n[resolution]\ndx = {dx}\n[time]\nend = 5.0\n\
+             [material]\ndensity = 2000.0\nyoungs_modulus = 1.0e7\npoisson_ratio = 0.3\n\
+             friction_angle = 30.0\ncohesion = 1.0e6\nviscosity_alpha = 0.1\n\
+             [terrain]\nprofile = [[0.0, {top}], [200.0, 0.0]]\n\
+             [release]\nthickness_profile = [[10.0, 2.0], [30.0, 2.0]]\n\
+             [boundary]\ncondition = \"friction\"\nfriction = {{ law = \"coulomb\", mu = 0.2 }}\n",
+            top = 200.0 * tan
+        );
+        let sim = common::simulation::<2>(common::case(&text, &[]));
+        let c = (30.0 as Real).to_radians();
+        let along = talus::space::Vector::<2>::new(c.cos(), -c.sin());
+        let label = format!("profile dx {dx}");
+        assert_slides_as_the_block(&label, sim, along, &times, &expected, 0.01);
+    }
+}
+
+/// An ESRI ASCII grid of `nrows x ncols` cells of `cell` m from (0, 0),
+/// `value(x, y)` at each cell's centre, rows from the north.
+fn ascii_grid(
+    path: &std::path::Path,
+    (ncols, nrows, cell): (usize, usize, Real),
+    value: impl Fn(Real, Real) -> Real,
+) {
+    let mut text = format!(
+        "ncols {ncols}\nnrows {nrows}\nxllcorner 0\nyllcorner 0\ncellsize {cell}\nNODATA_value -9999\n"
+    );
+    for r in 0..nrows {
+        let y = (nrows - r) as Real * cell - 0.5 * cell;
+        let row: Vec<String> = (0..ncols)
+            .map(|c| format!("{}", value((c as Real + 0.5) * cell, y)))
+            .collect();
+        text += &row.join(" ");
+        text += "\n";
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+/// A slab 30 m x 30 m, 6 m thick, on a planar DEM inclined at 30 degrees
+/// (10 m cells, 1.2 km long), Coulomb mu 0.2, for 20 s (64 m/s at the end,
+/// 640 m down the plane), at dx 3 and 2 m, E 5 and 50 MPa. Before the
+/// relaxed load a 60 m slab at dx 2 m, E 50 MPa, was exact to 2 s and 47 %
+/// slow at 8 s.
+#[test]
+#[ignore = "fails: velocities spread 4.5 % at 2 s over the terrain's staircase (docs/validation.md, basal friction)"]
+fn dem_slab_slides_as_the_coulomb_block_for_twenty_seconds() {
+    let dir = tempfile::tempdir().unwrap();
+    let tan = (30.0 as Real).to_radians().tan();
+    let (dem, release) = (dir.path().join("plane.asc"), dir.path().join("slab.asc"));
+    ascii_grid(&dem, (120, 10, 10.0), |x, _| (1200.0 - x) * tan);
+    ascii_grid(&release, (120, 10, 10.0), |x, y| {
+        if (50.0..80.0).contains(&x) && (30.0..60.0).contains(&y) {
+            6.0
+        } else {
+            0.0
+        }
+    });
+    let law = FrictionLaw::Coulomb { mu: 0.2 };
+    let times = [2.0, 5.0, 10.0, 20.0];
+    let expected = block(&law, 30.0, &times);
+    let c = (30.0 as Real).to_radians();
+    let along = talus::space::Vector::<3>::new(c.cos(), 0.0, -c.sin());
+    for (dx, e) in [
+        ("3.0", "5.0e6"),
+        ("2.0", "5.0e6"),
+        ("3.0", "5.0e7"),
+        ("2.0", "5.0e7"),
+    ] {
+        let text = format!(
+            "name = \"dem_slab\"\ndimension = 3\n[resolution]\ndx = {dx}\n[time]\nend = 20.0\n\
+             [material]\ndensity = 2000.0\nyoungs_modulus = {e}\npoisson_ratio = 0.3\n\
+             friction_angle = 30.0\ncohesion = 1.0e6\nviscosity_alpha = 0.1\n\
+             [terrain]\ndem = {dem:?}\n[release]\nthickness = {release:?}\n\
+             [boundary]\ncondition = \"friction\"\nfriction = {{ law = \"coulomb\", mu = 0.2 }}\n"
+        );
+        let sim = common::simulation::<3>(common::case(&text, &[]));
+        let label = format!("DEM dx {dx} E {e}");
+        assert_slides_as_the_block(&label, sim, along, &times, &expected, 0.01);
+    }
+}
