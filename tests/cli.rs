@@ -32,6 +32,34 @@ fn gauges_on_a_tank_case_are_rejected() {
     );
 }
 
+/// The friction's load time: positive, and only where a wall has friction.
+#[test]
+fn load_time_is_checked() {
+    let friction = [
+        "--set",
+        "boundary.condition=\"friction\"",
+        "--set",
+        "boundary.friction={ law = \"coulomb\", mu = 0.3 }",
+    ];
+    let with = |t: &str| {
+        let mut a = friction.to_vec();
+        a.extend(["--set", t]);
+        a
+    };
+    assert_rejected(
+        GOOD,
+        &with("boundary.load_time=-1.0"),
+        &["boundary.load_time", "-1"],
+    );
+    assert_rejected(
+        GOOD,
+        &["--set", "boundary.load_time=0.01"],
+        &["boundary.load_time", "no wall has condition"],
+    );
+    let (ok, err, _) = check_text(GOOD, &with("boundary.load_time=0.01"));
+    assert!(ok, "{err}");
+}
+
 #[test]
 fn good_case_passes_check() {
     let (ok, err, _) = check_text(GOOD, &[]);

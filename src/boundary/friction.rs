@@ -1,19 +1,26 @@
 //! Basal friction on walls and terrain (docs/PHYSICS.md section 6).
 //!
 //! A wall particle with the `friction` condition shows the soil the
-//! free-slip mirror image (`images`: no tangential
-//! traction from the pair sums), and the soil particle records the push of
-//! those walls along their mean normal, `N n` (an acceleration: the normal
-//! contact force per unit mass, the wall part of the momentum sum projected
-//! on the normal, kept where it pushes away from the wall). The integrator
-//! then applies Coulomb friction to the velocity it has just updated, as an
+//! free-slip mirror image (`images`: no tangential traction from the pair
+//! sums), and the soil particle records the push of those walls along their
+//! mean normal, `P n` (an acceleration: the normal contact force per unit
+//! mass, the wall part of the momentum sum projected on the normal, kept
+//! where it pushes away from the wall). Friction acts on a normal load `N`
+//! that follows that push over the load time T (`boundary.load_time`),
+//! `dN/dt = (P - N)/T`, a state of the particle (`State::load`), rather
+//! than on the push itself: the push carries the particle's own stress, and
+//! with it the stress waves of the contact layer, which friction acting at
+//! once turns into tangential forces that grow those waves (the sliding
+//! slab that stalled; docs/PHYSICS.md section 6). The integrator applies
+//! Coulomb friction on `N` to the velocity it has just updated, as an
 //! impulse that can stop the sliding but never reverse it:
 //!
 //! ```text
 //! v_t <- v_t max(0, 1 - mu(|v_t|) N dt / |v_t|)
 //! ```
 //!
-//! (v_t the velocity along the wall, dt the sub-step). A particle held by a
+//! (v_t the velocity along the wall, dt the sub-step), in contact only (a
+//! friction wall in the particle's support). A particle held by a
 //! tangential force below `mu N` thus sticks; above it, it slides with
 //! acceleration `a_t - mu N`. The friction coefficient follows the local
 //! sliding speed `U = |v_t|` by one of the laws below.

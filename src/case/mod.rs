@@ -933,6 +933,9 @@ impl Case {
             (false, Some(_)) => Err("key `boundary.friction`: given, but no wall has \
                  condition = \"friction\" (boundary.condition, boundary.side_walls)"
                 .into()),
+            (false, None) if b.load_time.is_some() => Err("key `boundary.load_time`: given, \
+                 but no wall has condition = \"friction\" (the load is friction's)"
+                .into()),
             _ => Ok(()),
         }
     }
