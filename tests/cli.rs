@@ -41,7 +41,7 @@ fn load_time_is_checked() {
         "--set",
         "boundary.friction={ law = \"coulomb\", mu = 0.3 }",
     ];
-    let with = |t: &str| {
+    let with = |t: &'static str| {
         let mut a = friction.to_vec();
         a.extend(["--set", t]);
         a
