@@ -276,8 +276,8 @@ impl<const D: usize> Integrator<D> {
         self.evaluate(sim, true);
         self.advance(sim, dt, Substep::Full);
         let (dx, friction) = (self.params.dx, self.params.friction.as_ref());
+        let r_u = sim.stages.pore_pressure_ratio();
         if let Some(site) = &sim.site {
-            let r_u = sim.stages.pore_pressure_ratio();
             let law_at = |x: &Vector<D>| {
                 let law = friction.copied().expect("only with a law");
                 let law = site.friction.as_ref().map_or(law, |m| m.law_at(law, x));
@@ -288,7 +288,7 @@ impl<const D: usize> Integrator<D> {
             self.drop_off_terrain(sim);
         } else if let Some(tank) = &self.params.tank {
             let periodic = self.params.period.is_some();
-            contact::tank(&mut self.next, tank, periodic, dx);
+            contact::tank(&mut self.next, tank, periodic, dx, r_u);
         }
         self.check(sim)?;
         std::mem::swap(&mut sim.soil.state, &mut self.next);

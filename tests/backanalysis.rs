@@ -344,6 +344,20 @@ fn sweep_over_friction_resumes_after_a_kill() {
             .zip(&median.values)
             .all(|(p, m)| p >= m || p.is_nan())
     );
+    // The dynamic pressure's spread too, on the same cells.
+    let pressure = |stem: &str| {
+        talus::terrain::raster::Raster::read(&a.join(format!("ensemble/{stem}.asc"))).unwrap()
+    };
+    let (p90, median) = (
+        pressure("max_pressure_p90"),
+        pressure("max_pressure_median"),
+    );
+    assert!(p90.values.iter().any(|v| *v > 0.0), "no pressure anywhere");
+    for ((hi, mid), reached) in p90.values.iter().zip(&median.values).zip(&p.values) {
+        assert_eq!(hi.is_finite(), reached.is_finite());
+        assert!(hi >= mid || hi.is_nan());
+    }
+    assert!(a.join("ensemble/max_pressure_p90.png").is_file());
 
     // A member is its direct run.
     let direct = dir.path().join("direct");

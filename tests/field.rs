@@ -470,6 +470,50 @@ fn soil_thrown_onto_a_friction_terrain_loses_its_sliding_speed() {
     assert!(rough < slip - 40.0, "friction kept {rough} m/s of {slip}");
 }
 
+/// A thick flow on a no-slip slope stays a flow on its bed (the Yigong
+/// regime: phi 7.4 degrees, c 38.1 kPa, a slab 100 m thick, dx 8 m, on
+/// 23 degrees for 30 s, reaching 47 m/s): no particle rises above the
+/// release's thickness over the bed, and none runs at twice the mean speed.
+/// On the staircase of lattice levels the terrain had before its rows
+/// (`scene::layer`), the flow rode the steps' tips about a spacing above
+/// the bed and threw a front ahead: particles 170 m up and at 130 m/s
+/// (2.7 times the mean), the front 800 m ahead (docs/field.md).
+#[test]
+fn a_thick_flow_on_a_no_slip_slope_stays_on_its_bed() {
+    let tan = 23.0_f64.to_radians().tan();
+    let text = format!(
+        "name = \"no_slip_slope\"\ndimension = 2\n[resolution]\ndx = 8.0\n[time]\nend = 30.0\n\
+         [material]\ndensity = 2000.0\nyoungs_modulus = 5.0e7\npoisson_ratio = 0.3\n\
+         friction_angle = 7.4\ncohesion = 38.1e3\nviscosity_alpha = 0.1\n\
+         [terrain]\nprofile = [[0.0, {}], [6000.0, 0.0]]\n\
+         [release]\nthickness_profile = [[100.0, 100.0], [500.0, 100.0]]\n\
+         [boundary]\ncondition = \"no_slip\"\n",
+        6000.0 * tan
+    );
+    let mut sim = common::simulation::<2>(common::case(&text, &[]));
+    let mut integrator = Integrator::new(&sim);
+    common::run_to(&mut sim, &mut integrator, 30.0);
+    let cos = 23.0_f64.to_radians().cos();
+    let above_bed = |x: &talus::space::Vector<2>| (x[1] - (6000.0 - x[0]) * tan) * cos;
+    let highest = sim.soil.x.iter().map(above_bed).fold(f64::MIN, f64::max);
+    let speeds: Vec<f64> = sim.soil.v.iter().map(|v| v.norm()).collect();
+    let mean = speeds.iter().sum::<f64>() / speeds.len() as f64;
+    let fastest = speeds.iter().copied().fold(0.0, f64::max);
+    println!(
+        "no-slip slope at 30 s: mean speed {mean:.1} m/s, fastest {fastest:.1}, \
+         highest particle {highest:.1} m above the bed"
+    );
+    assert!(mean > 30.0, "the flow hardly moved: {mean} m/s");
+    assert!(
+        highest < 100.0 * cos,
+        "a particle {highest} m above the bed"
+    );
+    assert!(
+        fastest < 2.0 * mean,
+        "a particle at {fastest} m/s, the mean {mean}"
+    );
+}
+
 /// A GeoTIFF DEM gives GeoTIFF hazard rasters with its georeference.
 #[test]
 fn geotiff_dem_gives_geotiff_maps() {

@@ -4,7 +4,9 @@
 //! it slides, and stay at rest where `mu > tan theta`. Run long enough to
 //! see the breakdown the instantaneous normal load gave (from 0.2 s in 2D,
 //! 2 s in 3D), on tank floors, on a profile terrain (2D) and on a DEM (3D),
-//! at two resolutions and two stiffnesses.
+//! at two resolutions and two stiffnesses: the finest and stiffest runs of
+//! the tank and the DEM are the slow tests (`cargo test --release --
+//! --ignored`), which CI leaves out.
 
 mod common;
 
@@ -132,23 +134,15 @@ fn assert_slides_as_the_block<const D: usize>(
     }
 }
 
-/// Coulomb mu 0.2 on 30 degrees (3.21 m/s^2) for 1 s: at dx 5 and 2.5 mm,
-/// E 1 and 10 MPa. Before the relaxed load the 2.5 mm slab stopped
-/// accelerating at 0.85 m/s (0.40 m/s at 0.5 s against 1.60), the 10 MPa
-/// one at 0.1 s.
-#[test]
-fn tank_slab_slides_as_the_coulomb_block_for_a_second() {
+/// Coulomb mu 0.2 on 30 degrees (3.21 m/s^2) for 1 s, each run a `(dx,
+/// E)` of the tank slab.
+fn tank_slab_slides_as_the_coulomb_block(runs: &[(&str, &str)]) {
     let law = FrictionLaw::coulomb(0.2);
     let times = [0.25, 0.5, 0.75, 1.0];
     let expected = block(&law, 30.0, &times);
     let a = G * (0.5 - 0.2 * (30.0 as Real).to_radians().cos());
     assert!((expected[3] - a).abs() < 1e-6 * a, "the block's ODE");
-    for (dx, e) in [
-        ("0.005", "1.0e6"),
-        ("0.0025", "1.0e6"),
-        ("0.005", "1.0e7"),
-        ("0.0025", "1.0e7"),
-    ] {
+    for (dx, e) in runs {
         let sim = tank_slab(
             30.0,
             &[
@@ -161,6 +155,26 @@ fn tank_slab_slides_as_the_coulomb_block_for_a_second() {
         let label = format!("tank dx {dx} E {e}");
         assert_slides_as_the_block(&label, sim, along, &times, &expected, (0.01, 0.0));
     }
+}
+
+/// The Coulomb block at dx 5 and 2.5 mm with E 1 MPa and at 5 mm with
+/// 10 MPa. Before the relaxed load the 2.5 mm slab stopped accelerating at
+/// 0.85 m/s (0.40 m/s at 0.5 s against 1.60).
+#[test]
+fn tank_slab_slides_as_the_coulomb_block_for_a_second() {
+    tank_slab_slides_as_the_coulomb_block(&[
+        ("0.005", "1.0e6"),
+        ("0.0025", "1.0e6"),
+        ("0.005", "1.0e7"),
+    ]);
+}
+
+/// The Coulomb block at dx 2.5 mm with E 10 MPa, which broke at 0.1 s and
+/// came to rest before the relaxed load (about 3 minutes on 2 cores).
+#[test]
+#[ignore = "slow: cargo test --release -- --ignored"]
+fn stiff_fine_tank_slab_slides_as_the_coulomb_block() {
+    tank_slab_slides_as_the_coulomb_block(&[("0.0025", "1.0e7")]);
 }
 
 /// The velocity-weakening laws against the block's ODE integrated
@@ -206,13 +220,11 @@ fn tank_slab_follows_the_velocity_weakening_block() {
 
 /// Voellmy (mu 0.2, xi 500 m/s^2) on 30 degrees: the 20 mm slab tends to
 /// its terminal speed `sqrt(xi H (sin - mu cos))` = 1.81 m/s, `v_inf
-/// tanh(a t / v_inf)`, 94 % of it at 1 s, at dx 5 and 2.5 mm; with a
-/// minimum shear of 20 Pa (0.5 m/s^2 less) at dx 5 mm. The stresses reach
-/// the particles through their share of the bed
+/// tanh(a t / v_inf)`, 94 % of it at 1 s; each run a `(dx, min_shear)`.
+/// The stresses reach the particles through their share of the bed
 /// (`boundary::friction::Contact`): this checks that the shares add up to
 /// the bed.
-#[test]
-fn tank_slab_reaches_the_voellmy_terminal_speed() {
+fn tank_slab_reaches_the_voellmy_terminal_speed_at(runs: &[(&str, Real)]) {
     let times = [0.25, 0.5, 0.75, 1.0];
     let voellmy = |min_shear: Real| FrictionLaw::Voellmy {
         mu: 0.2,
@@ -220,7 +232,7 @@ fn tank_slab_reaches_the_voellmy_terminal_speed() {
         min_shear,
         pore_pressure_ratio: 0.0,
     };
-    for (dx, min_shear) in [("0.005", 0.0), ("0.0025", 0.0), ("0.005", 20.0)] {
+    for &(dx, min_shear) in runs {
         let expected = block_of(&voellmy(min_shear), 30.0, (0.02, 2000.0), &times);
         let key = format!("{{ law = \"voellmy\", mu = 0.2, xi = 500.0, min_shear = {min_shear} }}");
         let sim = tank_slab(
@@ -234,6 +246,21 @@ fn tank_slab_reaches_the_voellmy_terminal_speed() {
         let label = format!("{key} dx {dx}");
         assert_slides_as_the_block(&label, sim, along, &times, &expected, (0.01, 0.0));
     }
+}
+
+/// The Voellmy slab at dx 5 mm, and with a minimum shear of 20 Pa (0.5
+/// m/s^2 less).
+#[test]
+fn tank_slab_reaches_the_voellmy_terminal_speed() {
+    tank_slab_reaches_the_voellmy_terminal_speed_at(&[("0.005", 0.0), ("0.005", 20.0)]);
+}
+
+/// The Voellmy slab at dx 2.5 mm: the shares add up to the bed at any
+/// spacing.
+#[test]
+#[ignore = "slow: cargo test --release -- --ignored"]
+fn fine_tank_slab_reaches_the_voellmy_terminal_speed() {
+    tank_slab_reaches_the_voellmy_terminal_speed_at(&[("0.0025", 0.0)]);
 }
 
 /// A pore pressure ratio takes its share off the Coulomb friction: mu 0.4
@@ -482,32 +509,34 @@ fn dem_slab(
     common::simulation::<3>(common::case(&text, overrides))
 }
 
-/// The DEM slab for 20 s: Coulomb mu 0.2 on 30 degrees (64 m/s at the end,
-/// 640 m down the plane) at dx 3 and 2 m with E 50 MPa and at dx 3 m with
-/// 500 MPa (at 2 m it takes minutes: docs/validation.md), and Voellmy (mu
-/// 0.2, xi 200 m/s^2) at dx 3 m, 50 MPa, toward its terminal speed
-/// 18.4 m/s (5.2 m thick across the bed). Before the relaxed load a 60 m
-/// slab at dx 2 m, E 50 MPa, was exact to 2 s and 47 % slow at 8 s; on
-/// the staircase of lattice levels, the velocities of this one spread
-/// 4.5 % at 2 s (dx 3 m, E 5 MPa).
-#[test]
-fn dem_slab_slides_as_the_block_for_twenty_seconds() {
+/// The DEM slab for 20 s under Coulomb mu 0.2 on 30 degrees (64 m/s at
+/// the end, 640 m down the plane), each run a `(dx, E)`.
+fn dem_slab_slides_as_the_coulomb_block(runs: &[(&str, &str)]) {
     let dir = tempfile::tempdir().unwrap();
     let c = (30.0 as Real).to_radians();
     let along = talus::space::Vector::<3>::new(c.cos(), 0.0, -c.sin());
     let times = [2.0, 5.0, 10.0, 20.0];
     let expected = block(&FrictionLaw::coulomb(0.2), 30.0, &times);
-    for run in [("3.0", "5.0e7"), ("2.0", "5.0e7"), ("3.0", "5.0e8")] {
-        let sim = dem_slab(
-            dir.path(),
-            30.0,
-            run,
-            "{ law = \"coulomb\", mu = 0.2 }",
-            &[],
-        );
+    for &run in runs {
+        let friction = "{ law = \"coulomb\", mu = 0.2 }";
+        let sim = dem_slab(dir.path(), 30.0, run, friction, &[]);
         let label = format!("DEM dx {} E {}", run.0, run.1);
         assert_slides_as_the_block(&label, sim, along, &times, &expected, (0.01, 0.0));
     }
+}
+
+/// The DEM slab at dx 3 m, E 50 MPa, under Coulomb; and under Voellmy
+/// (mu 0.2, xi 200 m/s^2), toward its terminal speed 18.4 m/s (5.2 m
+/// thick across the bed). Before the relaxed load a 60 m slab at dx 2 m,
+/// E 50 MPa, was exact to 2 s and 47 % slow at 8 s; on the staircase of
+/// lattice levels, the velocities of this one spread 4.5 % at 2 s (dx 3
+/// m, E 5 MPa).
+#[test]
+fn dem_slab_slides_as_the_block_for_twenty_seconds() {
+    dem_slab_slides_as_the_coulomb_block(&[("3.0", "5.0e7")]);
+    let c = (30.0 as Real).to_radians();
+    let along = talus::space::Vector::<3>::new(c.cos(), 0.0, -c.sin());
+    let times = [2.0, 5.0, 10.0, 20.0];
     let voellmy = FrictionLaw::Voellmy {
         mu: 0.2,
         xi: 200.0,
@@ -516,8 +545,18 @@ fn dem_slab_slides_as_the_block_for_twenty_seconds() {
     };
     let expected = block_of(&voellmy, 30.0, (6.0 * c.cos(), 2000.0), &times);
     let key = "{ law = \"voellmy\", mu = 0.2, xi = 200.0 }";
+    let dir = tempfile::tempdir().unwrap();
     let sim = dem_slab(dir.path(), 30.0, ("3.0", "5.0e7"), key, &[]);
     assert_slides_as_the_block(key, sim, along, &times, &expected, (0.01, 0.0));
+}
+
+/// The Coulomb DEM slab at dx 2 m (E 50 MPa) and with E 500 MPa (dx 3
+/// m): about 2 minutes on 2 cores (at 2 m and 500 MPa, minutes more:
+/// docs/validation.md).
+#[test]
+#[ignore = "slow: cargo test --release -- --ignored"]
+fn fine_and_stiff_dem_slabs_slide_as_the_block() {
+    dem_slab_slides_as_the_coulomb_block(&[("2.0", "5.0e7"), ("3.0", "5.0e8")]);
 }
 
 /// On a 20 degree DEM plane with mu 0.5 the slab (dx 3 m, E 50 MPa) stays

@@ -96,6 +96,15 @@ impl Catch {
         }
     }
 
+    /// The rule with the friction law's pore pressure ratio set to `r_u`
+    /// where given (a stage's: `Stages::pore_pressure_ratio`).
+    fn with_pore_pressure_ratio(self, r_u: Option<Real>) -> Self {
+        match (self, r_u) {
+            (Catch::Friction(law), Some(r)) => Catch::Friction(law.with_pore_pressure_ratio(r)),
+            _ => self,
+        }
+    }
+
     /// Takes the velocity into the ground (along `-n`, n the outward normal
     /// of the ground) out of `v`, and the velocity along it by the rule.
     fn catch<const D: usize>(&self, v: &mut Vector<D>, n: &Vector<D>) {
@@ -114,9 +123,17 @@ impl Catch {
 
 /// Puts every particle that has gone more than half a spacing through a wall
 /// of the `tank` (open at the top; along a `periodic` x there are no end
-/// walls) back at that depth, caught by that wall's rule.
-pub fn tank<const D: usize>(state: &mut State<D>, tank: &Tank<D>, periodic: bool, dx: Real) {
+/// walls) back at that depth, caught by that wall's rule (its friction law
+/// with the pore pressure ratio `r_u` where a stage has set one).
+pub fn tank<const D: usize>(
+    state: &mut State<D>,
+    tank: &Tank<D>,
+    periodic: bool,
+    dx: Real,
+    r_u: Option<Real>,
+) {
     let top = D - 1;
+    let walls = tank.walls.map(|w| w.with_pore_pressure_ratio(r_u));
     (state.x.par_iter_mut(), state.v.par_iter_mut())
         .into_par_iter()
         .for_each(|(x, v)| {
@@ -133,7 +150,7 @@ pub fn tank<const D: usize>(state: &mut State<D>, tank: &Tank<D>, periodic: bool
                 };
                 let mut n = Vector::<D>::zeros();
                 n[a] = inward;
-                tank.walls[a].catch(v, &n);
+                walls[a].catch(v, &n);
             }
         });
 }
@@ -163,12 +180,16 @@ mod tests {
         // Through the floor, moving down and along: put back at -dx/2, the
         // downward 2 m/s taken out with 0.5 x 2 m/s of the sliding 3 m/s.
         let mut s = state(Vector::<2>::new(0.3, -0.008), Vector::<2>::new(3.0, -2.0));
-        tank(&mut s, &rough, false, dx);
+        tank(&mut s, &rough, false, dx, None);
         assert_eq!(s.x[0], Vector::<2>::new(0.3, -0.005));
         assert!((s.v[0] - Vector::<2>::new(2.0, 0.0)).norm() < 1e-12);
+        // A stage's pore pressure ratio 0.5 halves the friction: 0.5 m/s taken.
+        let mut s = state(Vector::<2>::new(0.3, -0.008), Vector::<2>::new(3.0, -2.0));
+        tank(&mut s, &rough, false, dx, Some(0.5));
+        assert!((s.v[0] - Vector::<2>::new(2.5, 0.0)).norm() < 1e-12);
         // Beyond the far end wall, moving away from the tank: back, at rest along x.
         let mut s = state(Vector::<2>::new(1.007, 0.1), Vector::<2>::new(1.0, 0.0));
-        tank(&mut s, &tank_of(WallCondition::FreeSlip), false, dx);
+        tank(&mut s, &tank_of(WallCondition::FreeSlip), false, dx, None);
         assert_eq!(s.x[0], Vector::<2>::new(1.005, 0.1));
         assert_eq!(s.v[0], Vector::<2>::zeros());
         // Less than half a spacing in, above the top, or along a periodic x: left alone.
@@ -179,7 +200,7 @@ mod tests {
         ] {
             let x = Vector::<2>::new(x.0, x.1);
             let mut s = state(x, Vector::<2>::new(1.0, -1.0));
-            tank(&mut s, &rough, periodic, dx);
+            tank(&mut s, &rough, periodic, dx, None);
             assert_eq!((s.x[0], s.v[0]), (x, Vector::<2>::new(1.0, -1.0)));
         }
     }
@@ -204,7 +225,7 @@ mod tests {
                 adps: vec![0.0],
                 load: vec![],
             };
-            super::tank(&mut s, &tank, false, dx);
+            super::tank(&mut s, &tank, false, dx, None);
             (s.x[0], s.v[0])
         };
         // Through a glass side wall: only the velocity into it goes.

@@ -280,7 +280,20 @@ impl FrictionLaw {
 
     /// The pore pressure ratio `r_u`.
     pub fn pore_pressure_ratio(&self) -> Real {
-        match *self {
+        let mut law = *self;
+        *law.pore_pressure_ratio_mut()
+    }
+
+    /// The law with the pore pressure ratio `r`.
+    pub fn with_pore_pressure_ratio(&self, r: Real) -> FrictionLaw {
+        let mut law = *self;
+        *law.pore_pressure_ratio_mut() = r;
+        law
+    }
+
+    /// The law's pore pressure ratio, to set (every law has one).
+    fn pore_pressure_ratio_mut(&mut self) -> &mut Real {
+        match self {
             FrictionLaw::Coulomb {
                 pore_pressure_ratio,
                 ..
@@ -297,12 +310,6 @@ impl FrictionLaw {
                 ..
             } => pore_pressure_ratio,
         }
-    }
-
-    /// The law with the pore pressure ratio `r`.
-    pub fn with_pore_pressure_ratio(&self, r: Real) -> FrictionLaw {
-        self.with_parameter("pore_pressure_ratio", r)
-            .expect("every law has a pore pressure ratio")
     }
 
     /// The coefficient on the total normal stress, `(1 - r_u) mu(u)`.
@@ -349,24 +356,7 @@ impl FrictionLaw {
     pub fn with_parameter(&self, name: &str, value: Real) -> Option<FrictionLaw> {
         let mut law = *self;
         let slot = match (&mut law, name) {
-            (
-                FrictionLaw::Coulomb {
-                    pore_pressure_ratio: r,
-                    ..
-                }
-                | FrictionLaw::Lucas2014 {
-                    pore_pressure_ratio: r,
-                    ..
-                }
-                | FrictionLaw::Wang2017 {
-                    pore_pressure_ratio: r,
-                }
-                | FrictionLaw::Voellmy {
-                    pore_pressure_ratio: r,
-                    ..
-                },
-                "pore_pressure_ratio",
-            ) => r,
+            (law, "pore_pressure_ratio") => law.pore_pressure_ratio_mut(),
             (FrictionLaw::Coulomb { mu, .. } | FrictionLaw::Voellmy { mu, .. }, "mu") => mu,
             (FrictionLaw::Voellmy { xi, .. }, "xi") => xi,
             (FrictionLaw::Voellmy { min_shear, .. }, "min_shear") => min_shear,

@@ -25,6 +25,9 @@ pub struct FieldRun {
     pub release: Vec<Real>,
     pub max_depth: Vec<Real>,
     pub max_speed: Vec<Real>,
+    /// The maximum dynamic pressure, kPa; None in a run of a talus from
+    /// before it was written.
+    pub max_pressure: Option<Vec<Real>>,
     /// `output.depth_threshold` of the run, m.
     pub threshold: Real,
     /// The top of the source (x, y, z).
@@ -120,6 +123,9 @@ impl FieldRun {
             release: map("release_thickness")?,
             max_depth: map("max_depth")?,
             max_speed: map("max_speed")?,
+            max_pressure: (dir.join(format!("max_pressure.{extension}")).is_file())
+                .then(|| map("max_pressure"))
+                .transpose()?,
             dir: dir.to_path_buf(),
             summary,
             ground,

@@ -1,10 +1,10 @@
 //! Ensemble maps of a sweep of a 3D field case, over its completed
 //! members, on the DEM's grid: the impact probability (the fraction of
 //! members whose maximum flow depth exceeded the threshold in the cell),
-//! and the per-cell median and 90th percentile of the maximum depth and the
-//! maximum speed (zero for a member that never reached the cell; the
-//! percentiles interpolate linearly between order statistics, as numpy's
-//! default). Written as rasters in the DEM's format with PNG maps.
+//! and the per-cell median and 90th percentile of the maximum depth, the
+//! maximum speed and the maximum dynamic pressure (zero for a member that
+//! never reached the cell; the percentiles interpolate linearly between
+//! order statistics, as numpy's default). Written as rasters in the DEM's format with PNG maps.
 
 use crate::output::plot;
 use crate::run::folder::FieldRun;
@@ -25,40 +25,66 @@ pub fn quantile(sorted: &[Real], q: Real) -> Real {
 /// The ensemble's maps, each on the grid of the runs.
 pub struct Maps {
     pub impact_probability: Vec<Real>,
-    pub max_depth_median: Vec<Real>,
-    pub max_depth_p90: Vec<Real>,
-    pub max_speed_median: Vec<Real>,
-    pub max_speed_p90: Vec<Real>,
+    /// The median and 90th percentile of each hazard quantity.
+    pub spreads: Vec<Spread>,
 }
+
+/// The per-cell median and 90th percentile over the members of one hazard
+/// raster.
+pub struct Spread {
+    /// The raster's stem (`max_depth`): the maps are `<stem>_median` and
+    /// `<stem>_p90`.
+    pub stem: &'static str,
+    /// What it is, for the map's title.
+    pub what: &'static str,
+    pub unit: &'static str,
+    pub median: Vec<Real>,
+    pub p90: Vec<Real>,
+}
+
+/// The hazard rasters the ensemble spreads: stem, what, unit, and the
+/// member's raster (None where a member lacks it: a run of an earlier
+/// talus; the quantity is then left out).
+type Quantity = (
+    &'static str,
+    &'static str,
+    &'static str,
+    fn(&FieldRun) -> Option<&[Real]>,
+);
+const QUANTITIES: [Quantity; 3] = [
+    ("max_depth", "maximum depth", "m", |r| Some(&r.max_depth)),
+    ("max_speed", "maximum speed", "m/s", |r| Some(&r.max_speed)),
+    ("max_pressure", "maximum dynamic pressure", "kPa", |r| {
+        r.max_pressure.as_deref()
+    }),
+];
 
 impl Maps {
     /// Over `runs` (at least one, all on one grid).
     pub fn of(runs: &[FieldRun]) -> Maps {
         let n = runs[0].max_depth.len();
         let m = runs.len() as Real;
-        let mut maps = Maps {
-            impact_probability: vec![0.0; n],
-            max_depth_median: vec![0.0; n],
-            max_depth_p90: vec![0.0; n],
-            max_speed_median: vec![0.0; n],
-            max_speed_p90: vec![0.0; n],
-        };
-        let mut column = Vec::with_capacity(runs.len());
-        // The median and 90th percentile of `pick` over the runs at cell k
-        // (the rasters hold zero where a run never reached the cell).
-        let mut spread = |pick: &dyn Fn(&FieldRun) -> Real| {
-            column.clear();
-            column.extend(runs.iter().map(pick));
-            column.sort_by(Real::total_cmp);
-            (quantile(&column, 0.5), quantile(&column, 0.9))
-        };
-        for k in 0..n {
-            maps.impact_probability[k] =
-                runs.iter().filter(|r| r.max_depth[k] > r.threshold).count() as Real / m;
-            (maps.max_depth_median[k], maps.max_depth_p90[k]) = spread(&|r| r.max_depth[k]);
-            (maps.max_speed_median[k], maps.max_speed_p90[k]) = spread(&|r| r.max_speed[k]);
+        let impact_probability = (0..n)
+            .map(|k| runs.iter().filter(|r| r.max_depth[k] > r.threshold).count() as Real / m)
+            .collect();
+        let spreads = QUANTITIES
+            .iter()
+            .filter_map(|&(stem, what, unit, raster)| {
+                let rasters: Option<Vec<&[Real]>> = runs.iter().map(raster).collect();
+                let (median, p90) = spread(&rasters?, n);
+                Some(Spread {
+                    stem,
+                    what,
+                    unit,
+                    median,
+                    p90,
+                })
+            })
+            .collect();
+        Maps {
+            impact_probability,
+            spreads,
         }
-        maps
     }
 
     /// Writes each map into `dir` as `<name>.<extension>` on `grid` (no data
@@ -71,38 +97,26 @@ impl Maps {
         title: &str,
     ) -> anyhow::Result<()> {
         std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
-        let layers: [(&str, &str, &str, &[Real]); 5] = [
-            (
-                "impact_probability",
-                "impact probability",
-                "-",
-                &self.impact_probability,
-            ),
-            (
-                "max_depth_median",
-                "median of the maximum depth",
-                "m",
-                &self.max_depth_median,
-            ),
-            (
-                "max_depth_p90",
-                "90th percentile of the maximum depth",
-                "m",
-                &self.max_depth_p90,
-            ),
-            (
-                "max_speed_median",
-                "median of the maximum speed",
-                "m/s",
-                &self.max_speed_median,
-            ),
-            (
-                "max_speed_p90",
-                "90th percentile of the maximum speed",
-                "m/s",
-                &self.max_speed_p90,
-            ),
-        ];
+        let mut layers: Vec<(String, String, &str, &[Real])> = vec![(
+            "impact_probability".into(),
+            "impact probability".into(),
+            "-",
+            &self.impact_probability,
+        )];
+        for s in &self.spreads {
+            layers.push((
+                format!("{}_median", s.stem),
+                format!("median of the {}", s.what),
+                s.unit,
+                &s.median,
+            ));
+            layers.push((
+                format!("{}_p90", s.stem),
+                format!("90th percentile of the {}", s.what),
+                s.unit,
+                &s.p90,
+            ));
+        }
         for (stem, what, unit, values) in layers {
             let values: Vec<Real> = values
                 .iter()
@@ -130,6 +144,20 @@ impl Maps {
         }
         Ok(())
     }
+}
+
+/// The median and 90th percentile at each of the `n` cells over the
+/// members' `rasters` (zero where a member never reached the cell).
+fn spread(rasters: &[&[Real]], n: usize) -> (Vec<Real>, Vec<Real>) {
+    let mut column = Vec::with_capacity(rasters.len());
+    (0..n)
+        .map(|k| {
+            column.clear();
+            column.extend(rasters.iter().map(|r| r[k]));
+            column.sort_by(Real::total_cmp);
+            (quantile(&column, 0.5), quantile(&column, 0.9))
+        })
+        .unzip()
 }
 
 #[cfg(test)]
