@@ -499,21 +499,23 @@ fn advance<const D: usize>(
             };
             let (dsigma, dlambda) = model.stress_rate(r, material, &sigma_at.tensor(), v_at.norm());
             let mut v_new = from.v[i] + r.acc * dt;
-            if let (Some(law), Some(c)) = (rates.friction, rates.contacts.get(k)) {
-                let law = rates
-                    .friction_map
-                    .map_or(law, |m| m.law_at(law, &from.x[i]));
-                let law = rates
-                    .pore_pressure_ratio
-                    .map_or(law, |r| law.with_pore_pressure_ratio(r));
+            let contact = rates.friction.zip(rates.contacts.get(k));
+            if let Some((law, c)) = contact {
                 let loaded = boundary::friction::loaded(&c.push, loads[i]);
-                let basal = match rates.bed_share {
-                    Some(share) if c.basal > 0.0 && loaded != Vector::<D>::zeros() => {
-                        c.basal / share.at(&loaded.normalize())
-                    }
-                    _ => 0.0,
-                };
-                v_new = law.slide(v_new, &loaded, (basal, from.rho[i]), dt);
+                // Out of contact (most particles) friction does nothing.
+                if loaded != Vector::<D>::zeros() {
+                    let law = rates
+                        .friction_map
+                        .map_or(law, |m| m.law_at(law, &from.x[i]));
+                    let law = rates
+                        .pore_pressure_ratio
+                        .map_or(law, |r| law.with_pore_pressure_ratio(r));
+                    let basal = match rates.bed_share {
+                        Some(share) if c.basal > 0.0 => c.basal / share.at(&loaded.normalize()),
+                        _ => 0.0,
+                    };
+                    v_new = law.slide(v_new, &loaded, (basal, from.rho[i]), dt);
+                }
             }
             *x = from.x[i]
                 + if full {

@@ -465,13 +465,16 @@ fn report(s: &Summary, out: &std::path::Path) -> anyhow::Result<()> {
     }
     if let Some(f) = &s.field {
         println!(
-            "  runout {:.0} m, drop height {:.0} m, H/L {:.3}, impacted area {:.3e} m2, deposit {:.3e} of {:.3e} m3, at rest {}",
+            "  runout {:.0} m, drop height {:.0} m, H/L {:.3}, impacted area {:.3e} m2, deposit {:.3e} of {:.3e} m3{}, at rest {}",
             f.runout_m,
             f.drop_height_m,
             f.h_over_l,
             f.impacted_area_m2,
             f.deposit_volume_m3,
             f.released_volume_m3,
+            f.entrained_volume_m3
+                .map(|e| format!(" released + {e:.3e} m3 entrained"))
+                .unwrap_or_default(),
             f.time_to_rest_s
                 .map(|t| format!("from t = {t} s"))
                 .unwrap_or_else(|| "not reached".into())

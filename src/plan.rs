@@ -26,6 +26,8 @@ pub struct Plan {
     pub threads: usize,
     /// A field case's release volume: by its thickness on the lattice, and in particles.
     pub release_volume: Option<(Real, Real)>,
+    /// The erodible layer's volume in particles, where the case has one.
+    pub erodible_volume: Option<Real>,
 }
 
 impl Plan {
@@ -71,10 +73,13 @@ fn plan<const D: usize>(case: &Case) -> Result<Plan, String> {
         estimated_wall_s: per_step * steps as Real,
         estimated_memory_bytes: per_soil * sim.soil.len() + per_wall * sim.walls.len(),
         threads: rayon::current_num_threads(),
-        release_volume: sim
-            .site
-            .as_ref()
-            .map(|s| (s.map.release_volume, sim.soil_volume())),
+        release_volume: sim.site.as_ref().map(|s| {
+            (
+                s.map.release_volume,
+                sim.soil_volume() - sim.erodible_volume(),
+            )
+        }),
+        erodible_volume: case.erodible().map(|_| sim.erodible_volume()),
     })
 }
 
@@ -100,6 +105,13 @@ impl fmt::Display for Plan {
             writeln!(
                 f,
                 "  release: {particles:.4e} m^{d} in particles, {sampled:.4e} m^{d} by the release's thickness on the lattice",
+                d = case.dimension
+            )?;
+        }
+        if let Some(v) = self.erodible_volume {
+            writeln!(
+                f,
+                "  erodible layer: {v:.4e} m^{d} in particles",
                 d = case.dimension
             )?;
         }

@@ -49,7 +49,10 @@ impl<const D: usize> Simulation<D> {
         let kernel = Kernel::new(case.numerics.kernel, h, D);
         let stages = Stages::new(&case);
         let mut sim = Self {
-            materials: vec![DruckerPrager::new(stages.current(), dp_fit(&case))],
+            materials: std::iter::once(stages.current().clone())
+                .chain(case.erodible_material())
+                .map(|m| DruckerPrager::new(&m, dp_fit(&case)))
+                .collect(),
             stages,
             soil: scene.soil,
             walls: Walls::default(),
@@ -170,6 +173,14 @@ impl<const D: usize> Simulation<D> {
             .sum()
     }
 
+    /// Volume of the soil of an erodible layer (`ERODIBLE`), `sum m/rho`.
+    pub fn erodible_volume(&self) -> Real {
+        (0..self.soil.len())
+            .filter(|&i| self.soil.material[i] == ERODIBLE)
+            .map(|i| self.soil.mass[i] / self.soil.rho[i])
+            .sum()
+    }
+
     /// The bulk density of each material, kg/m^3.
     pub fn densities(&self) -> Vec<Real> {
         self.materials.iter().map(|m| m.density).collect()
@@ -185,10 +196,23 @@ impl<const D: usize> Simulation<D> {
             .sum()
     }
 
-    /// Mean soil speed, m/s.
+    /// Whether soil particle `i` is part of the flow: released, or of an
+    /// erodible layer (`ERODIBLE`) and moved more than a spacing from where
+    /// it lay (entrained). The rest of the layer is ground, not flow: the
+    /// hazard maps, the front and the mean speed leave it out.
+    pub fn in_flow(&self, i: usize) -> bool {
+        self.soil.material[i] != ERODIBLE
+            || (self.soil.x[i] - self.soil.x0[i]).norm() > self.case.resolution.dx
+    }
+
+    /// Mean speed of the flow's particles (`in_flow`), m/s.
     pub fn mean_speed(&self) -> Real {
-        let n = self.soil.len().max(1) as Real;
-        self.soil.v.iter().map(|v| v.norm()).sum::<Real>() / n
+        let (n, sum) = (0..self.soil.len())
+            .filter(|&i| self.in_flow(i))
+            .fold((0usize, 0.0), |(n, s), i| {
+                (n + 1, s + self.soil.v[i].norm())
+            });
+        sum / n.max(1) as Real
     }
 
     /// Volume (at the bulk density, as the hazard maps count it) of the soil
@@ -200,12 +224,12 @@ impl<const D: usize> Simulation<D> {
             .sum()
     }
 
-    /// The largest horizontal distance of a soil particle from the plan
+    /// The largest horizontal distance of a particle of the flow from the plan
     /// point of `from` (x, y, z; y ignored in 2D).
     pub fn travel(&self, from: [Real; 3]) -> Real {
-        self.soil
-            .x
-            .iter()
+        (0..self.soil.len())
+            .filter(|&i| self.in_flow(i))
+            .map(|i| &self.soil.x[i])
             .map(|x| {
                 let dy = if D == 3 { x[1] - from[1] } else { 0.0 };
                 (x[0] - from[0]).hypot(dy)
@@ -228,6 +252,10 @@ impl<const D: usize> Simulation<D> {
             .sum()
     }
 }
+
+/// The material index of an erodible layer's particles (`[erodible]`; the
+/// release's is 0).
+pub const ERODIBLE: u16 = 1;
 
 /// The case's Drucker-Prager fit (resolved at validation).
 fn dp_fit(case: &Case) -> crate::material::DpFit {

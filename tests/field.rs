@@ -514,6 +514,79 @@ fn a_thick_flow_on_a_no_slip_slope_stays_on_its_bed() {
     );
 }
 
+/// Entrainment (`[erodible]`): a release of 100 m^2 (2D) on a 30 degree
+/// slope runs onto a cohesionless layer 2 m deep (phi 25) on the flat
+/// below and takes part of it along; the same layer with a cohesion of 1
+/// MPa stays where it is but for its tapered edge. The volumes add up
+/// (released + entrained = deposit + left the terrain), the erosion map
+/// shows the entrained volume within the layer, no deeper than it.
+#[test]
+fn a_flow_entrains_a_weak_erodible_layer_and_not_a_strong_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = dir.path().join("erodible.toml");
+    std::fs::write(
+        &case,
+        "name = \"erodible\"\ndimension = 2\n[resolution]\ndx = 0.5\n[time]\nend = 9.0\n\
+         output_interval = 1.0\n[material]\ndensity = 2000.0\nyoungs_modulus = 2.0e7\n\
+         poisson_ratio = 0.3\nfriction_angle = 30.0\ncohesion = 0.0\nviscosity_alpha = 0.1\n\
+         [terrain]\nprofile = [[0.0, 57.7], [100.0, 0.0], [160.0, 0.0]]\n\
+         [release]\nthickness_profile = [[10.0, 0.0], [12.0, 5.0], [30.0, 5.0], [32.0, 0.0]]\n\
+         [erodible]\ndepth_profile = [[100.0, 0.0], [102.0, 2.0], [146.0, 2.0], [150.0, 0.0]]\n\
+         friction_angle = 25.0\n\
+         [boundary]\ncondition = \"friction\"\nfriction = { law = \"coulomb\", mu = 0.3 }\n",
+    )
+    .unwrap();
+    let entrained = |cohesion: &str| -> f64 {
+        let out = dir.path().join(format!("c{cohesion}"));
+        let summary = run(
+            case.to_str().unwrap(),
+            &out,
+            &[&format!("erodible.cohesion={cohesion}")],
+        );
+        let f = &summary["field"];
+        let e = number(f, "entrained_volume_m3");
+        let (released, deposit, left) = (
+            number(f, "released_volume_m3"),
+            number(f, "deposit_volume_m3"),
+            number(f, "left_terrain_volume_m3"),
+        );
+        assert!(
+            (released + e - deposit - left).abs() < 1e-9 * released,
+            "released {released} + entrained {e} against deposit {deposit} + left {left}"
+        );
+        let csv = std::fs::read_to_string(out.join("hazard.csv")).unwrap();
+        let mut rows = csv.lines();
+        let head: Vec<&str> = rows.next().unwrap().split(',').collect();
+        let col = head.iter().position(|h| *h == "erosion_depth").unwrap();
+        let mut on_map = 0.0;
+        for row in rows {
+            let cells: Vec<&str> = row.split(',').collect();
+            let (x, d): (f64, f64) = (cells[0].parse().unwrap(), cells[col].parse().unwrap_or(0.0));
+            assert!(
+                d <= 2.0 + 1e-9,
+                "{d} m eroded at x = {x}, the layer is 2 m deep"
+            );
+            assert!(d <= 0.0 || (99.5..=150.5).contains(&x), "eroded at x = {x}");
+            on_map += d * 0.5;
+        }
+        // The map shows what was taken (the layer left in place shifts by
+        // less than a spacing, which moves a little volume between cells).
+        assert!(
+            (on_map - e).abs() < 0.05 * e + 1.0,
+            "map {on_map} against {e}"
+        );
+        println!("erodible layer with cohesion {cohesion} Pa: {e:.2} m^2 entrained");
+        e
+    };
+    let weak = entrained("0.0");
+    let strong = entrained("1.0e6");
+    assert!(weak > 25.0, "the flow entrained {weak} m^2");
+    assert!(
+        strong < 0.25 * weak,
+        "the strong layer lost {strong} m^2, the weak {weak}"
+    );
+}
+
 /// A GeoTIFF DEM gives GeoTIFF hazard rasters with its georeference.
 #[test]
 fn geotiff_dem_gives_geotiff_maps() {
@@ -667,6 +740,30 @@ fn bad_release_and_terrain_keys_are_clear_errors() {
             .trim_end_matches(".moved_threshold");
         check(&frank, &[key], &[name, "only for a tank case"]);
     }
+    // An erodible layer: a negative depth, a profile on a DEM, both kinds,
+    // on a tank case.
+    let negative = negative.to_str().unwrap();
+    check(
+        &frank,
+        &[&format!("erodible.depth={negative:?}")],
+        &["erodible.depth", "negative depth"],
+    );
+    let profile = "erodible.depth_profile=[[0.0, 1.0], [9000.0, 1.0]]";
+    check(
+        &frank,
+        &[profile],
+        &["erodible.depth_profile", "terrain.profile"],
+    );
+    check(
+        &frank,
+        &[profile, &format!("erodible.depth={negative:?}")],
+        &["erodible", "exactly one of"],
+    );
+    check(
+        &root().join("cases/bui2008.toml"),
+        &[profile],
+        &["erodible", "only for a field case"],
+    );
     // A depth raster of both signs.
     let data = root().join("cases/data/mt_st_helens_2021");
     let depth = std::fs::read_to_string(data.join("landslide_depth.asc")).unwrap();

@@ -398,7 +398,10 @@ impl FrictionLaw {
             return v;
         }
         let (turbulent, min_shear) = self.stresses(u);
-        let stop = self.effective_mu(u) * n_push + min_shear * basal / rho;
+        let mut stop = self.effective_mu(u) * n_push;
+        if min_shear > 0.0 {
+            stop += min_shear * basal / rho;
+        }
         let mut keep = (1.0 - stop * dt / u).max(0.0);
         if turbulent > 0.0 {
             // The drag g U / xi per unit speed, at the speed Coulomb leaves.

@@ -49,9 +49,11 @@ pub struct Case {
     /// A field case: the terrain ...
     #[serde(default)]
     terrain: Option<site::Terrain>,
-    /// ... and the mass released on it.
+    /// ... and the mass released on it; an erodible layer under its surface.
     #[serde(default)]
     release: Option<site::Release>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    erodible: Option<site::Erodible>,
     #[serde(default)]
     pub boundary: BoundarySettings,
     /// Dissipation terms beside the material's viscosity (`dissipation`).
@@ -586,6 +588,9 @@ impl Case {
         if let Some(r) = &mut self.release {
             r.resolve(case_dir);
         }
+        if let Some(e) = &mut self.erodible {
+            e.resolve(case_dir);
+        }
         let b = &mut self.boundary;
         let paths = b.friction_maps.values_mut();
         for p in paths.chain(b.friction_zones.iter_mut().map(|z| &mut z.polygon)) {
@@ -617,9 +622,24 @@ impl Case {
             m = self.stages[k].apply(&m);
             (format!("stages[{k}]"), m.clone())
         });
+        let erodible = self
+            .erodible_material()
+            .map(|m| ("erodible".to_string(), m));
         std::iter::once(("material".to_string(), self.material.clone()))
             .chain(staged)
+            .chain(erodible)
             .collect()
+    }
+
+    /// The erodible layer of a field case, if it has one.
+    pub fn erodible(&self) -> Option<&site::Erodible> {
+        self.erodible.as_ref()
+    }
+
+    /// The erodible layer's material (the case's with the layer's keys;
+    /// stages do not change it).
+    pub fn erodible_material(&self) -> Option<MaterialParams> {
+        self.erodible.as_ref().map(|e| e.material(&self.material))
     }
 
     /// Range checks of every value; the message names the key and the expected range.
@@ -825,6 +845,13 @@ impl Case {
         domain: &Domain,
         checks: &mut Vec<(String, Real, Range)>,
     ) -> Result<(), String> {
+        if self.erodible.is_some() {
+            return Err(
+                "key `erodible`: only for a field case (an erodible layer under \
+                        its terrain's surface)"
+                    .into(),
+            );
+        }
         checks.push(("column.length".into(), column.length, Range::Positive));
         checks.push(("column.height".into(), column.height, Range::Positive));
         checks.push((
@@ -901,6 +928,9 @@ impl Case {
     ) -> Result<(), String> {
         terrain.validate(self.dimension)?;
         release.validate(terrain, self.dimension)?;
+        if let Some(e) = &self.erodible {
+            e.validate(terrain, self.dimension)?;
+        }
         if self.numerics.slope_angle != 0.0 {
             return Err(format!(
                 "key `numerics.slope_angle` = {}: expected 0 for a field case (the terrain carries the slope)",

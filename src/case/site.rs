@@ -57,6 +57,85 @@ pub struct Release {
     pub across: Option<[Real; 2]>,
 }
 
+/// An erodible layer under the terrain's surface (`[erodible]`): its depth
+/// below the surface (exactly one of `depth`, `depth_profile`), filled with
+/// soil particles of its own material (the case's, with the keys given
+/// here) at rest under geostatic stress, which the flow mobilises through
+/// the material law and the contact; the terrain's particles lie under it.
+#[derive(Clone, Debug, Serialize, Deserialize, Default, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Erodible {
+    /// Raster of the layer's vertical depth below the DEM's surface, m
+    /// (>= 0; no data: none).
+    #[serde(default)]
+    pub depth: Option<PathBuf>,
+    /// Profile terrains: the depth along x, `[[x, d], ...]`, m (across the
+    /// whole cross-section in 3D).
+    #[serde(default)]
+    pub depth_profile: Option<Vec<[Real; 2]>>,
+    /// The layer's bulk density, kg/m^3 (default: `material.density`).
+    #[serde(default)]
+    pub density: Option<Real>,
+    /// Its friction angle, degrees (default: `material.friction_angle`).
+    #[serde(default)]
+    pub friction_angle: Option<Real>,
+    /// Its cohesion, Pa (default: `material.cohesion`).
+    #[serde(default)]
+    pub cohesion: Option<Real>,
+}
+
+impl Erodible {
+    pub(crate) fn resolve(&mut self, dir: &Path) {
+        resolve(&mut self.depth, dir);
+    }
+
+    pub(crate) fn validate(&self, terrain: &Terrain, dimension: usize) -> Result<(), String> {
+        match (&self.depth, &self.depth_profile) {
+            (Some(_), Some(_)) | (None, None) => {
+                return Err(
+                    "key `erodible`: expected exactly one of `depth` (a raster) and \
+                     `depth_profile` ([[x, d], ...])"
+                        .into(),
+                );
+            }
+            (Some(_), None) if terrain.dem.is_none() || dimension != 3 => {
+                return Err(
+                    "key `erodible.depth`: a raster needs a DEM terrain (on a profile give \
+                     `erodible.depth_profile`)"
+                        .into(),
+                );
+            }
+            (None, Some(p)) => {
+                increasing("erodible.depth_profile", p)?;
+                if p.iter().any(|q| q[1] < 0.0) {
+                    return Err("key `erodible.depth_profile`: expected depths >= 0".into());
+                }
+                if terrain.profile.is_none() {
+                    return Err("key `erodible.depth_profile`: needs `terrain.profile`".into());
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// The layer's material: `base` with the keys given here.
+    pub fn material(
+        &self,
+        base: &crate::material::MaterialParams,
+    ) -> crate::material::MaterialParams {
+        let mut m = base.clone();
+        m.density = self.density.unwrap_or(m.density);
+        if let Some(phi) = self.friction_angle {
+            // Its own angle, not the case's velocity-weakening law.
+            m.friction_angle = phi;
+            m.friction_law = None;
+        }
+        m.cohesion = self.cohesion.unwrap_or(m.cohesion);
+        m
+    }
+}
+
 impl Terrain {
     /// Paths relative to the case file's folder.
     pub(crate) fn resolve(&mut self, dir: &Path) {

@@ -16,6 +16,8 @@ pub struct FieldReport {
     hazard: HazardMaps,
     /// The depth at t = 0 on the grid (the release thickness).
     release: Vec<Real>,
+    /// The erodible layer's depth at t = 0 on the grid (empty: none).
+    erodible: Vec<Real>,
 }
 
 impl FieldReport {
@@ -24,6 +26,10 @@ impl FieldReport {
         Self {
             hazard: HazardMaps::new(&site.map.ground, sim.case().output.depth_threshold),
             release: snapshot(sim, site).depth,
+            erodible: match sim.case().erodible() {
+                Some(_) => ground(sim, site).depth,
+                None => Vec::new(),
+            },
         }
     }
 
@@ -48,21 +54,37 @@ impl FieldReport {
     ) -> anyhow::Result<FieldResults> {
         let case = sim.case();
         let deposit = snapshot(sim, site);
+        // What the flow took from the erodible layer: its depth at t = 0
+        // less what is left of it in place.
+        let erosion: Option<Vec<Real>> = (!self.erodible.is_empty()).then(|| {
+            let left = ground(sim, site).depth;
+            self.erodible
+                .iter()
+                .zip(&left)
+                .map(|(a, b)| a - b)
+                .collect()
+        });
+        let erosion = erosion.as_deref();
         hazard::write::<D>(
             out,
             &case.name,
             &site.map,
             &self.hazard,
             &deposit,
-            &self.release,
+            (&self.release, erosion),
         )?;
         let mean_speeds: Vec<(Real, Real)> = series.iter().map(|r| (r.t, r.mean_speed)).collect();
+        let area = site.map.ground.cell * if D == 3 { site.map.ground.cell } else { 1.0 };
+        let layer = self.erodible.iter().sum::<Real>() * area;
         Ok(FieldResults::new(
             &site.map,
             &self.hazard,
             &deposit,
-            sim.initial_volume() + sim.lost_volume,
-            sim.lost_volume,
+            (
+                sim.initial_volume() + sim.lost_volume - layer,
+                sim.lost_volume,
+                erosion,
+            ),
             &mean_speeds,
             &case.output,
             case.resolution.dx,
@@ -70,12 +92,19 @@ impl FieldReport {
     }
 }
 
-/// Depth, speed and energy of the soil now on the site's grid.
+/// Depth, speed and energy of the flow now on the site's grid
+/// (`Simulation::in_flow`).
 fn snapshot<const D: usize>(sim: &Simulation<D>, site: &Site<D>) -> Snapshot {
-    Snapshot::of(
-        &site.map.ground,
-        &sim.soil,
-        sim.case().resolution.dx,
-        &sim.densities(),
-    )
+    let dx = sim.case().resolution.dx;
+    Snapshot::of(&site.map.ground, &sim.soil, dx, &sim.densities(), |i| {
+        sim.in_flow(i)
+    })
+}
+
+/// The same of what is left in place of an erodible layer.
+fn ground<const D: usize>(sim: &Simulation<D>, site: &Site<D>) -> Snapshot {
+    let dx = sim.case().resolution.dx;
+    Snapshot::of(&site.map.ground, &sim.soil, dx, &sim.densities(), |i| {
+        !sim.in_flow(i)
+    })
 }

@@ -64,13 +64,15 @@ impl Snapshot {
         }
     }
 
-    /// Spreads each particle's footprint (side `dx`) over the cells of
-    /// `grid`; `density` is the bulk density of each material.
+    /// Spreads the footprint (side `dx`) of each particle `i` with
+    /// `pick(i)` over the cells of `grid`; `density` is the bulk density of
+    /// each material.
     pub fn of<const D: usize>(
         grid: &Raster,
         soil: &Soil<D>,
         dx: Real,
         density: &[Real],
+        pick: impl Fn(usize) -> bool,
     ) -> Snapshot {
         let n = grid.ncols * grid.nrows;
         let mut s = Snapshot {
@@ -79,7 +81,7 @@ impl Snapshot {
             energy: vec![0.0; n],
         };
         let area = grid.cell * if D == 3 { grid.cell } else { 1.0 };
-        for i in 0..soil.len() {
+        for i in (0..soil.len()).filter(|&i| pick(i)) {
             let volume = soil.mass[i] / density[soil.material[i] as usize];
             let speed = soil.v[i].norm();
             let energy = 0.5 * soil.mass[i] * speed * speed;
@@ -145,11 +147,16 @@ impl HazardMaps {
 
     /// Takes the maxima and arrivals of the state at time `t`.
     pub fn update(&mut self, now: &Snapshot, t: Real) {
-        for k in 0..self.max_depth.len() {
-            self.max_depth[k] = self.max_depth[k].max(now.depth[k]);
-            self.max_speed[k] = self.max_speed[k].max(now.speed[k]);
-            self.max_energy[k] = self.max_energy[k].max(now.energy[k]);
-            if now.depth[k] > self.threshold {
+        // The maxima first, each a loop of its own (they vectorise), then
+        // the cells reached, few of a DEM's.
+        let max = |to: &mut [Real], from: &[Real]| {
+            to.iter_mut().zip(from).for_each(|(m, v)| *m = m.max(*v));
+        };
+        max(&mut self.max_depth, &now.depth);
+        max(&mut self.max_speed, &now.speed);
+        max(&mut self.max_energy, &now.energy);
+        for (k, d) in now.depth.iter().enumerate() {
+            if *d > self.threshold {
                 self.max_pressure[k] = self.max_pressure[k].max(now.pressure(k));
                 if self.arrival[k].is_nan() {
                     self.arrival[k] = t;
@@ -159,8 +166,11 @@ impl HazardMaps {
     }
 }
 
-/// The hazard maps' files: name stem, title, unit.
-const MAPS: [(&str, &str, &str); 7] = [
+/// A map's file stem, title and unit.
+type MapName = (&'static str, &'static str, &'static str);
+
+/// The hazard maps' files.
+const MAPS: [MapName; 7] = [
     ("deposit_thickness", "final deposit thickness", "m"),
     ("max_depth", "maximum flow depth", "m"),
     ("max_speed", "maximum speed", "m/s"),
@@ -169,6 +179,9 @@ const MAPS: [(&str, &str, &str); 7] = [
     ("arrival_time", "arrival time", "s"),
     ("release_thickness", "release thickness at t = 0", "m"),
 ];
+
+/// The map of what the flow took from an erodible layer.
+const EROSION: MapName = ("erosion_depth", "erosion depth (entrained)", "m");
 
 /// Writes every map as a raster on the terrain's grid (in its format and
 /// georeference; in 2D as `hazard.csv` along x) and as a PNG over a
@@ -181,7 +194,7 @@ pub fn write<const D: usize>(
     map: &Map,
     maps: &HazardMaps,
     deposit: &Snapshot,
-    release: &[Real],
+    (release, erosion): (&[Real], Option<&[Real]>),
 ) -> anyhow::Result<()> {
     let reached = |k: usize| maps.max_depth[k] > maps.threshold;
     let masked = |values: &[Real]| -> Vec<Real> {
@@ -210,10 +223,19 @@ pub fn write<const D: usize>(
         maps.arrival.clone(),
         thicker(release),
     ];
+    let mut layers: Vec<_> = MAPS.iter().zip(layers).collect();
+    if let Some(erosion) = erosion {
+        // Every cell something was taken from (one particle is a depth of
+        // dx^D over the cell's area), the threshold being the flow's.
+        let taken = erosion
+            .iter()
+            .map(|&d| if d > 1e-9 { d } else { Real::NAN });
+        layers.push((&EROSION, taken.collect()));
+    }
     if D == 2 {
         return write_profile_csv(&dir.join("hazard.csv"), &map.ground, &layers);
     }
-    for ((stem, title, unit), values) in MAPS.iter().zip(&layers) {
+    for ((stem, title, unit), values) in &layers {
         let raster = Raster {
             values: values.clone(),
             ..map.ground.clone()
@@ -236,15 +258,19 @@ pub fn write<const D: usize>(
 }
 
 /// The 2D maps, one row per cell along x.
-fn write_profile_csv(path: &Path, ground: &Raster, layers: &[Vec<Real>]) -> anyhow::Result<()> {
+fn write_profile_csv(
+    path: &Path,
+    ground: &Raster,
+    layers: &[(&MapName, Vec<Real>)],
+) -> anyhow::Result<()> {
     crate::files::atomic_write(path, |w| {
-        let names: Vec<&str> = MAPS.iter().map(|m| m.0).collect();
+        let names: Vec<&str> = layers.iter().map(|(m, _)| m.0).collect();
         writeln!(w, "x,ground,{}", names.join(","))?;
         for col in 0..ground.ncols {
             let (x, _) = ground.centre(0, col);
             let values: Vec<String> = layers
                 .iter()
-                .map(|l| {
+                .map(|(_, l)| {
                     if l[col].is_finite() {
                         format!("{:e}", l[col])
                     } else {
@@ -282,6 +308,10 @@ pub struct FieldResults {
     /// Volume of the soil at the start and on the grid at the end (m^3; m^2 in 2D).
     pub released_volume_m3: Real,
     pub deposit_volume_m3: Real,
+    /// Volume the flow took from the erodible layer (`[erodible]`): the
+    /// deposit and what left the terrain are the released and this.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub entrained_volume_m3: Option<Real>,
     /// Volume of the soil that left the terrain (off its edge), removed from the run.
     pub left_terrain_volume_m3: Real,
     /// The release's volume by its thickness on the particle lattice.
@@ -337,15 +367,14 @@ fn farthest(map: &Map, depth: &[Real], threshold: Real) -> (Real, [Real; 3]) {
 
 impl FieldResults {
     /// `released_volume` is the soil's volume at the start, `lost_volume`
-    /// what left the terrain; `mean_speeds` (t, mean speed) the series' rows;
+    /// what left the terrain, `erosion` the depth taken from an erodible
+    /// layer on the grid; `mean_speeds` (t, mean speed) the series' rows;
     /// `dx` the particle spacing.
-    #[allow(clippy::too_many_arguments)]
     pub fn new(
         map: &Map,
         maps: &HazardMaps,
         deposit: &Snapshot,
-        released_volume: Real,
-        lost_volume: Real,
+        (released_volume, lost_volume, erosion): (Real, Real, Option<&[Real]>),
         mean_speeds: &[(Real, Real)],
         output: &OutputSettings,
         dx: Real,
@@ -372,6 +401,7 @@ impl FieldResults {
             released_volume_m3: released_volume,
             left_terrain_volume_m3: lost_volume,
             deposit_volume_m3: deposit.depth.iter().sum::<Real>() * area,
+            entrained_volume_m3: erosion.map(|e| e.iter().sum::<Real>() * area),
             release_volume_by_thickness_m3: map.release_volume,
             rest_speed_m_s: rest_speed,
             time_to_rest_s: rest_from.map(|k| mean_speeds[k].0),
@@ -482,7 +512,7 @@ mod tests {
                 }
             }
         }
-        let s = Snapshot::of(&g, &soil, dx, &[2000.0]);
+        let s = Snapshot::of(&g, &soil, dx, &[2000.0], |_| true);
         let total: Real = s.depth.iter().sum::<Real>() * 100.0;
         assert!((total - 48.0 * 125.0).abs() < 1e-9);
         // Each covered cell holds 4 columns of 3 particles of 125 m^3 on 100 m^2.
@@ -490,7 +520,7 @@ mod tests {
         assert!((s.depth[row_from_top(1) * 8 + 2] - 15.0).abs() < 1e-12);
         let mut maps = HazardMaps::new(&g, 1.0);
         maps.update(&s, 2.0);
-        let empty = Snapshot::of(&g, &Soil::<3>::default(), dx, &[2000.0]);
+        let empty = Snapshot::of(&g, &Soil::<3>::default(), dx, &[2000.0], |_| true);
         maps.update(&empty, 3.0);
         assert_eq!(
             maps.max_depth[row_from_top(1) * 8 + 2],
@@ -514,7 +544,7 @@ mod tests {
             soil.push(x, 2000.0, 2000.0 * dx.powi(3), Default::default(), 0);
             soil.v[k] = Vector::<3>::new(0.0, speed, 0.0);
         }
-        let s = Snapshot::of(&g, &soil, dx, &[2000.0]);
+        let s = Snapshot::of(&g, &soil, dx, &[2000.0], |_| true);
         let cell = (g.nrows - 2) * 8 + 2;
         assert!((s.pressure(cell) - 2000.0 * 12.5).abs() < 1e-9);
         assert_eq!(s.pressure(0), 0.0);
@@ -531,7 +561,7 @@ mod tests {
             0,
         );
         spray.v[0] = Vector::<3>::new(50.0, 0.0, 0.0);
-        maps.update(&Snapshot::of(&g, &spray, dx, &[2000.0]), 2.0);
+        maps.update(&Snapshot::of(&g, &spray, dx, &[2000.0], |_| true), 2.0);
         assert!((maps.max_pressure[cell] - 25_000.0).abs() < 1e-9);
     }
 }

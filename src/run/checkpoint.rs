@@ -1,7 +1,7 @@
 //! Checkpoints: everything a run needs to continue bit-identically (the
 //! resolved case, how many of its stages have been applied, the soil state,
 //! the clock, the report so far and the output bookkeeping), as
-//! `checkpoint.bin` in the run folder: the magic `TALUSCK8` (the format's
+//! `checkpoint.bin` in the run folder: the magic `TALUSCK9` (the format's
 //! version), one byte for the dimension, the CRC-32 of the payload (4 bytes,
 //! little-endian), then the payload, the state encoded by postcard (serde).
 //! Written atomically; read only when the checksum matches, so a damaged
@@ -16,7 +16,7 @@ use crate::space::Real;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-const MAGIC: &[u8; 8] = b"TALUSCK8";
+const MAGIC: &[u8; 8] = b"TALUSCK9";
 pub const FILE: &str = "checkpoint.bin";
 
 #[derive(Serialize, Deserialize)]

@@ -30,7 +30,6 @@ use crate::case::{Case, check_friction_value};
 use crate::particles::{Soil, check_count};
 use crate::space::{Real, Vector};
 use crate::terrain::bed::Bed;
-use crate::terrain::field::Field;
 use crate::terrain::friction_map::FrictionMap;
 use crate::terrain::raster::Raster;
 
@@ -65,7 +64,7 @@ pub fn build<const D: usize>(
     release: &Release,
 ) -> Result<Scene<D>, String> {
     let dx = case.resolution.dx;
-    let bed = Bed::<D>::new(terrain, release)?;
+    let bed = Bed::<D>::new(terrain, release, case.erodible())?;
     let (lo, hi) = bed.plan_box();
     let layers = case.boundary.layers.expect("resolved");
     let plan_points: Real = (0..D - 1).map(|a| ((hi[a] - lo[a]) / dx).floor()).product();
@@ -82,7 +81,7 @@ pub fn build<const D: usize>(
         layers,
         case.boundary.condition,
     );
-    if soil.is_empty() {
+    if !soil.material.contains(&0) {
         return Err(format!(
             "key `release`: no soil particle at resolution.dx = {dx}: the release is nowhere \
              thicker than half a spacing, or it lies off the terrain"
@@ -172,11 +171,14 @@ fn friction_map<const D: usize>(
     .map(Some)
 }
 
-/// The soil: in each plan column the levels `(k + 1/2) dx` above the bed up
-/// to the top, at rest, with the case's initial stress (geostatic: `sigma_v = -rho
-/// g (top - z)`, `sigma_h = K0 sigma_v`; or zero). Also returns the
-/// thickness integrated over the lattice columns (the release's volume as
-/// the lattice samples it) and the highest point of the top surface.
+/// The soil: in each plan column the levels `(k + 1/2) dx` above the solid
+/// bed up to the top, at rest, with the case's initial stress (geostatic:
+/// `sigma_v = -g` times the overburden's mass per area, `sigma_h = K0
+/// sigma_v`; or zero): the erodible layer's particles (material 1) below
+/// the release's bed, the release's (material 0) above it, on one spacing.
+/// Also returns the release's thickness integrated over the lattice columns
+/// (its volume as the lattice samples it) and the highest point of its top
+/// surface.
 fn fill<const D: usize>(
     case: &Case,
     bed: &Bed<D>,
@@ -184,34 +186,41 @@ fn fill<const D: usize>(
     hi: &Vector<D>,
 ) -> (Soil<D>, Real, [Real; 3]) {
     let dx = case.resolution.dx;
-    let m = &case.material;
-    let particle_mass = m.density * dx.powi(D as i32);
+    let released = case.material.density;
+    let eroded = case.erodible_material().map_or(released, |m| m.density);
     let g = case.numerics.gravity;
     let up = D - 1;
     let mut soil = Soil::default();
     let mut volume = 0.0;
     let mut top_point = [0.0, 0.0, Real::NEG_INFINITY];
     plan_lattice(lo, hi, dx, |plan| {
-        let Some((base, t)) = bed.release_at(&plan) else {
+        let (Some((base, t)), Some((floor, _))) = (bed.release_at(&plan), bed.erodible_at(&plan))
+        else {
             return;
         };
-        if t <= 0.0 {
-            return;
+        if t > 0.0 {
+            volume += t * dx.powi(up as i32);
+            if base + t > top_point[2] {
+                top_point = [plan[0], if D == 3 { plan[1] } else { 0.0 }, base + t];
+            }
         }
-        let top = base + t;
-        volume += t * dx.powi(up as i32);
-        if top > top_point[2] {
-            top_point = [plan[0], if D == 3 { plan[1] } else { 0.0 }, top];
-        }
-        let count = column_count(base, top, dx);
+        let count = column_count(floor, base + t.max(0.0), dx);
+        let layer = column_count(floor, base, dx).min(count);
+        let above = (count - layer) as Real * dx;
         for k in 0..count {
             let mut x = plan;
-            x[up] = base + (k as Real + 0.5) * dx;
+            x[up] = floor + (k as Real + 0.5) * dx;
             // The overburden of the particles above (the column's top at
             // `count dx`, within dx/2 of the release's).
-            let depth = (count - k) as Real * dx - 0.5 * dx;
-            let sigma = initial_stress::<D>(case, g, depth);
-            soil.push(x, m.density, particle_mass, sigma, 0);
+            let (material, density, over) = if k >= layer {
+                let depth = (count - k) as Real * dx - 0.5 * dx;
+                (0, released, [(released, depth), (0.0, 0.0)])
+            } else {
+                let own = (layer - k) as Real * dx - 0.5 * dx;
+                (1, eroded, [(released, above), (eroded, own)])
+            };
+            let sigma = initial_stress::<D>(case, g, &over);
+            soil.push(x, density, density * dx.powi(D as i32), sigma, material);
         }
     });
     (soil, volume, top_point)
@@ -231,8 +240,9 @@ fn column_count(base: Real, top: Real, dx: Real) -> usize {
 fn soil_estimate<const D: usize>(bed: &Bed<D>, lo: &Vector<D>, hi: &Vector<D>, dx: Real) -> Real {
     let mut count = 0.0;
     plan_lattice(lo, hi, dx, |plan| {
-        if let Some((base, t)) = bed.release_at(&plan) {
-            count += column_count(base, base + t, dx) as Real;
+        if let (Some((base, t)), Some((floor, _))) = (bed.release_at(&plan), bed.erodible_at(&plan))
+        {
+            count += column_count(floor, base + t.max(0.0), dx) as Real;
         }
     });
     count
@@ -269,7 +279,8 @@ fn ground_grid<const D: usize>(bed: &Bed<D>, lo: &Vector<D>, hi: &Vector<D>, dx:
             if D == 3 {
                 p[1] = y;
             }
-            grid.values[row * grid.ncols + col] = bed.at(&p).unwrap_or(Real::NAN);
+            grid.values[row * grid.ncols + col] =
+                bed.release_at(&p).map_or(Real::NAN, |(top, _)| top);
         }
     }
     grid

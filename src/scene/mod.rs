@@ -42,15 +42,16 @@ impl<const D: usize> Scene<D> {
     }
 }
 
-/// The initial stress `depth` below the top of the soil (`initial_stress`
-/// keys): geostatic `sigma_v = -rho g depth` on the vertical axis and
+/// The initial stress under an overburden of `layers` (`(density,
+/// thickness)` from the top of the soil down; `initial_stress` keys):
+/// geostatic `sigma_v = -g sum rho_k t_k` on the vertical axis and
 /// `sigma_h = K0 sigma_v` on the others (the out-of-plane one included), g
 /// the gravity normal to the ground; or zero.
-fn initial_stress<const D: usize>(case: &Case, g: Real, depth: Real) -> Tensor3 {
+fn initial_stress<const D: usize>(case: &Case, g: Real, layers: &[(Real, Real)]) -> Tensor3 {
     match case.initial_stress.state {
         InitialState::Geostatic => {
             let k0 = case.initial_stress.k0.expect("resolved");
-            let sv = -case.material.density * g * depth;
+            let sv = layers.iter().map(|&(rho, t)| -rho * g * t).sum::<Real>();
             let mut s = Tensor3::from_diagonal_element(k0 * sv);
             s[(D - 1, D - 1)] = sv;
             s

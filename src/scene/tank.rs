@@ -66,7 +66,7 @@ fn soil<const D: usize>(case: &Case, column: &Column) -> Soil<D> {
     let h = column.height;
     let mut soil = Soil::default();
     lattice(Vector::<D>::zeros(), extent::<D>(column), dx, |x| {
-        let sigma = initial_stress::<D>(case, g, h - x[D - 1]);
+        let sigma = initial_stress::<D>(case, g, &[(case.material.density, h - x[D - 1])]);
         soil.push(x, m.density, mass, sigma, 0);
     });
     soil

@@ -3,12 +3,13 @@
 //! cross-section), the release's thickness `t`, and whether the mass is cut
 //! out of the terrain (a depth below the DEM surface) or placed on it. The
 //! bed, the surface the mass lies on, is `z_t - t` for a cut-out mass and
-//! `z_t` otherwise: the terrain particles lie under it and the terrain
+//! `z_t` otherwise. An erodible layer of depth `d` lies under the bed: the
+//! terrain particles lie under the solid bed `bed - d` and the terrain
 //! contact keeps the soil above it.
 
 use super::field::{Bilinear, Cells, Field, Table, interpolate};
 use super::raster::Raster;
-use crate::case::site::{MAX_HEIGHT, Release, Terrain};
+use crate::case::site::{Erodible, MAX_HEIGHT, Release, Terrain};
 use crate::space::{Real, Vector};
 use std::path::Path;
 
@@ -90,21 +91,36 @@ impl Ground {
 pub struct Bed<const D: usize> {
     ground: Ground,
     mass: Mass<D>,
+    /// The erodible layer's depth under the mass's bed (0 where there is none).
+    erodible: Option<Box<dyn Field<D>>>,
 }
 
+/// The solid bed: under the mass and under the erodible layer.
 impl<const D: usize> Field<D> for Bed<D> {
     fn at(&self, plan: &Vector<D>) -> Option<Real> {
-        self.mass.at(&self.ground, plan).map(|(bed, _)| bed)
+        self.erodible_at(plan).map(|(base, _)| base)
     }
 }
 
 impl<const D: usize> Bed<D> {
     /// Reads the terrain and the release mass of a field case's keys.
     /// Errors name the key, the file and the problem.
-    pub fn new(terrain: &Terrain, release: &Release) -> Result<Self, String> {
+    pub fn new(
+        terrain: &Terrain,
+        release: &Release,
+        erodible: Option<&Erodible>,
+    ) -> Result<Self, String> {
         let ground = Ground::read(terrain)?;
         let mass = Mass::new(release, &ground)?;
-        Ok(Bed { ground, mass })
+        let erodible = match erodible {
+            Some(e) => Some(erodible_depth::<D>(e, &ground)?),
+            None => None,
+        };
+        Ok(Bed {
+            ground,
+            mass,
+            erodible,
+        })
     }
 
     /// The step of the normals' central differences (see `scene::layer`).
@@ -117,9 +133,21 @@ impl<const D: usize> Bed<D> {
         self.ground.plan_box::<D>()
     }
 
-    /// The bed height and the release's thickness at `plan`, None off the terrain.
+    /// The bed height and the release's thickness at `plan`, None off the
+    /// terrain (the bed: the top of the erodible layer where there is one).
     pub fn release_at(&self, plan: &Vector<D>) -> Option<(Real, Real)> {
         self.mass.at(&self.ground, plan)
+    }
+
+    /// The erodible layer's base (the solid bed) and its depth at `plan`
+    /// (0 where there is none), None off the terrain.
+    pub fn erodible_at(&self, plan: &Vector<D>) -> Option<(Real, Real)> {
+        let (bed, _) = self.release_at(plan)?;
+        let d = self
+            .erodible
+            .as_ref()
+            .map_or(0.0, |e| e.at(plan).unwrap_or(0.0).max(0.0));
+        Some((bed - d, d))
     }
 
     /// The terrain's DEM, None for a profile terrain.
@@ -137,6 +165,40 @@ impl<const D: usize> Bed<D> {
 struct Mass<const D: usize> {
     thickness: Box<dyn Field<D>>,
     cut_out: bool,
+}
+
+/// The erodible layer's depth over the plan, from its raster (cells with
+/// depth must lie on the terrain) or its profile.
+fn erodible_depth<const D: usize>(
+    e: &Erodible,
+    ground: &Ground,
+) -> Result<Box<dyn Field<D>>, String> {
+    if let Some(path) = &e.depth {
+        let key = "erodible.depth";
+        let d = read(path, key)?;
+        inside_terrain::<D>(&d, key, path, ground)?;
+        if d.values.iter().any(|v| *v < 0.0) {
+            return Err(format!(
+                "key `{key}`: {}: negative depth, expected values >= 0",
+                path.display()
+            ));
+        }
+        return Ok(Box::new(move |p: &Vector<D>| {
+            Some(Cells(&d).at(p).unwrap_or(0.0))
+        }));
+    }
+    let table = e
+        .depth_profile
+        .clone()
+        .expect("validated: a depth or a profile");
+    Ok(Box::new(move |p: &Vector<D>| {
+        Table {
+            points: &table,
+            axis: 0,
+        }
+        .at(p)
+        .or(Some(0.0))
+    }))
 }
 
 /// Reads the raster of `key`; heights, thicknesses and depths (every raster
