@@ -45,9 +45,10 @@ impl Profile {
         Self { dx, heights }
     }
 
-    /// The free surface of all soil.
-    pub fn surface<const D: usize>(soil: &Soil<D>, dx: Real) -> Self {
-        let p = Self::of(soil, dx, |_| true);
+    /// The free surface of the soil selected by `keep` (the flow: all of
+    /// it but an erodible layer left in place, `Simulation::in_flow`).
+    pub fn surface<const D: usize>(soil: &Soil<D>, dx: Real, keep: impl Fn(usize) -> bool) -> Self {
+        let p = Self::of(soil, dx, keep);
         let n = p.deposit_bins();
         Self {
             dx,
@@ -250,6 +251,10 @@ pub struct Headline {
     pub runout_ratio: Real,
     pub height_at_wall_m: Real,
     pub final_max_speed_m_s: Real,
+    /// On an erodible layer (`erodible.thickness`): the volume of it that
+    /// moved more than a spacing (m^2 in 2D, per unit width).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub entrained_volume_m3: Option<Real>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reference: Option<ReferenceErrors>,
 }
@@ -315,7 +320,7 @@ mod tests {
                 put(x, 1.5 * dx);
             }
         }
-        let p = Profile::surface(&soil, dx);
+        let p = Profile::surface(&soil, dx, |_| true);
         assert!((p.front() - 0.2).abs() < 1e-12);
         assert!((p.thick_front() - 0.1).abs() < 1e-12);
     }
@@ -333,7 +338,7 @@ mod tests {
             );
         }
         soil.push(Vector::<2>::new(0.5, 0.005), 1.0, 1.0, Tensor3::zeros(), 0);
-        let p = Profile::surface(&soil, 0.01);
+        let p = Profile::surface(&soil, 0.01, |_| true);
         assert!((p.front() - 0.1).abs() < 1e-12);
         // One particle thick everywhere: no thick deposit.
         assert_eq!(p.thick_front(), 0.0);

@@ -181,6 +181,15 @@ impl<const D: usize> Simulation<D> {
             .sum()
     }
 
+    /// Volume at the bulk density of the erodible layer's particles that
+    /// are part of the flow (`in_flow`): what the flow has entrained.
+    pub fn entrained_volume(&self) -> Real {
+        (0..self.soil.len())
+            .filter(|&i| self.soil.material[i] == ERODIBLE && self.in_flow(i))
+            .map(|i| self.soil.mass[i] / self.materials[ERODIBLE as usize].density)
+            .fold(0.0, |a, b| a + b)
+    }
+
     /// The bulk density of each material, kg/m^3.
     pub fn densities(&self) -> Vec<Real> {
         self.materials.iter().map(|m| m.density).collect()

@@ -170,7 +170,7 @@ fn tank_slab_slides_as_the_coulomb_block_for_a_second() {
 }
 
 /// The Coulomb block at dx 2.5 mm with E 10 MPa, which broke at 0.1 s and
-/// came to rest before the relaxed load (about 3 minutes on 2 cores).
+/// came to rest before the relaxed load.
 #[test]
 #[ignore = "slow: cargo test --release -- --ignored"]
 fn stiff_fine_tank_slab_slides_as_the_coulomb_block() {
@@ -551,8 +551,7 @@ fn dem_slab_slides_as_the_block_for_twenty_seconds() {
 }
 
 /// The Coulomb DEM slab at dx 2 m (E 50 MPa) and with E 500 MPa (dx 3
-/// m): about 2 minutes on 2 cores (at 2 m and 500 MPa, minutes more:
-/// docs/validation.md).
+/// m); at 2 m and 500 MPa it takes minutes more (docs/validation.md).
 #[test]
 #[ignore = "slow: cargo test --release -- --ignored"]
 fn fine_and_stiff_dem_slabs_slide_as_the_block() {

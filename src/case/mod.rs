@@ -575,7 +575,10 @@ impl Case {
             .layers
             .get_or_insert((support - 1e-9).ceil() as usize);
         if let (Some(column), Some(domain)) = (&self.column, &mut self.domain) {
-            domain.height.get_or_insert(column.height);
+            let layer = self.erodible.as_ref().and_then(|e| e.thickness);
+            domain
+                .height
+                .get_or_insert(column.height + layer.unwrap_or(0.0));
             if self.dimension == 3 {
                 let c = self.boundary.condition;
                 self.boundary.side_walls.get_or_insert(c);
@@ -631,7 +634,7 @@ impl Case {
             .collect()
     }
 
-    /// The erodible layer of a field case, if it has one.
+    /// The erodible layer, if the case has one.
     pub fn erodible(&self) -> Option<&site::Erodible> {
         self.erodible.as_ref()
     }
@@ -845,12 +848,9 @@ impl Case {
         domain: &Domain,
         checks: &mut Vec<(String, Real, Range)>,
     ) -> Result<(), String> {
-        if self.erodible.is_some() {
-            return Err(
-                "key `erodible`: only for a field case (an erodible layer under \
-                        its terrain's surface)"
-                    .into(),
-            );
+        if let Some(e) = &self.erodible {
+            let t = e.validate_tank()?;
+            checks.push(("erodible.thickness".into(), t, Range::Positive));
         }
         checks.push(("column.length".into(), column.length, Range::Positive));
         checks.push(("column.height".into(), column.height, Range::Positive));

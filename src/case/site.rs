@@ -73,6 +73,10 @@ pub struct Erodible {
     /// whole cross-section in 3D).
     #[serde(default)]
     pub depth_profile: Option<Vec<[Real; 2]>>,
+    /// Tank cases: a layer of this thickness (m) on the whole floor, the
+    /// column standing on it.
+    #[serde(default)]
+    pub thickness: Option<Real>,
     /// The layer's bulk density, kg/m^3 (default: `material.density`).
     #[serde(default)]
     pub density: Option<Real>,
@@ -90,6 +94,13 @@ impl Erodible {
     }
 
     pub(crate) fn validate(&self, terrain: &Terrain, dimension: usize) -> Result<(), String> {
+        if self.thickness.is_some() {
+            return Err(
+                "key `erodible.thickness`: only for a tank case (on a terrain give \
+                 `erodible.depth` or `erodible.depth_profile`)"
+                    .into(),
+            );
+        }
         match (&self.depth, &self.depth_profile) {
             (Some(_), Some(_)) | (None, None) => {
                 return Err(
@@ -117,6 +128,22 @@ impl Erodible {
             _ => {}
         }
         Ok(())
+    }
+
+    /// A tank case's layer: its thickness on the floor, m.
+    pub(crate) fn validate_tank(&self) -> Result<Real, String> {
+        if self.depth.is_some() || self.depth_profile.is_some() {
+            return Err(
+                "key `erodible.depth`: only for a field case (in a tank give \
+                        `erodible.thickness`, a layer on the floor)"
+                    .into(),
+            );
+        }
+        self.thickness.ok_or_else(|| {
+            "key `erodible.thickness`: missing, expected the layer's thickness on the \
+             tank's floor in m"
+                .into()
+        })
     }
 
     /// The layer's material: `base` with the keys given here.

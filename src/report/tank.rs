@@ -42,7 +42,7 @@ pub struct TankResults {
 impl TankReport {
     /// The front and the height at the wall now (for `series.csv`).
     pub fn front<const D: usize>(sim: &Simulation<D>) -> (Real, Real) {
-        let surface = Profile::surface(&sim.soil, sim.case().resolution.dx);
+        let surface = Profile::surface(&sim.soil, sim.case().resolution.dx, |i| sim.in_flow(i));
         (surface.front(), surface.height_at_wall())
     }
 
@@ -57,7 +57,8 @@ impl TankReport {
         let dx = case.resolution.dx;
         let name = &case.name;
         if case.output.profile_times.contains(&t) {
-            self.profiles.push((t, Profile::surface(&sim.soil, dx)));
+            self.profiles
+                .push((t, Profile::surface(&sim.soil, dx, |i| sim.in_flow(i))));
             write_profiles(&out.join("profiles.csv"), &self.profiles)?;
             let lines: Vec<_> = self
                 .profiles
@@ -98,7 +99,7 @@ impl TankReport {
             unreachable!("a tank report")
         };
         let dx = case.resolution.dx;
-        let surface = Profile::surface(&sim.soil, dx);
+        let surface = Profile::surface(&sim.soil, dx, |i| sim.in_flow(i));
         let reference = case.reference.as_ref();
         let threshold = reference.map(|r| r.moved_threshold).unwrap_or(0.002);
         let failure = measure::failure_line(&sim.soil, dx, threshold);
@@ -142,6 +143,7 @@ impl TankReport {
             runout_ratio: (surface.front() - column.length) / column.length,
             height_at_wall_m: surface.height_at_wall(),
             final_max_speed_m_s: sim.max_speed(),
+            entrained_volume_m3: case.erodible().map(|_| sim.entrained_volume()),
             reference: errors,
         };
         Ok(TankResults {

@@ -7,13 +7,14 @@ use super::{Scene, initial_stress};
 use crate::boundary::Walls;
 use crate::case::{Case, Column, Domain};
 use crate::particles::Soil;
+use crate::simulation::ERODIBLE;
 use crate::space::{Real, Vector, indices};
 
 /// Builds the scene of a tank case.
 pub fn build<const D: usize>(case: &Case, column: &Column, domain: &Domain) -> Scene<D> {
     let (lo, hi) = domain_box::<D>(case, column, domain);
     Scene {
-        soil: soil::<D>(case, column),
+        soil: soil::<D>(case, column, domain),
         walls: walls::<D>(case, domain),
         lo,
         hi,
@@ -57,19 +58,45 @@ fn lattice<const D: usize>(lo: Vector<D>, hi: Vector<D>, dx: Real, mut f: impl F
 
 /// The soil column, at rest, with the case's initial stress at its depth
 /// `H - z` (`scene::initial_stress`, with g_z the component of gravity
-/// normal to the floor).
-fn soil<const D: usize>(case: &Case, column: &Column) -> Soil<D> {
+/// normal to the floor); on an erodible layer (`erodible.thickness`) the
+/// column stands on the layer, whose particles (material 1) fill the
+/// floor's whole length under it, with the column's weight on them where
+/// it stands.
+fn soil<const D: usize>(case: &Case, column: &Column, domain: &Domain) -> Soil<D> {
     let dx = case.resolution.dx;
-    let m = &case.material;
-    let mass = m.density * dx.powi(D as i32);
+    let released = case.material.density;
     let g = -case.gravity::<D>()[D - 1];
     let h = column.height;
     let mut soil = Soil::default();
-    lattice(Vector::<D>::zeros(), extent::<D>(column), dx, |x| {
-        let sigma = initial_stress::<D>(case, g, &[(case.material.density, h - x[D - 1])]);
-        soil.push(x, m.density, mass, sigma, 0);
+    let layer = case.erodible().and_then(|e| e.thickness);
+    if let (Some(t), Some(m)) = (layer, case.erodible_material()) {
+        // Whole spacings: the layer's rows and the column's meet at dx.
+        let levels = (t / dx).round();
+        let mut extent = interior::<D>(domain);
+        extent[D - 1] = levels * dx;
+        lattice(Vector::<D>::zeros(), extent, dx, |x| {
+            let own = levels * dx - x[D - 1];
+            let over = if x[0] < column.length && (D == 2 || x[1] < extent_y(column)) {
+                h
+            } else {
+                0.0
+            };
+            let sigma = initial_stress::<D>(case, g, &[(released, over), (m.density, own)]);
+            soil.push(x, m.density, m.density * dx.powi(D as i32), sigma, ERODIBLE);
+        });
+    }
+    let base = layer.map_or(0.0, |t| (t / dx).round() * dx);
+    lattice(Vector::<D>::zeros(), extent::<D>(column), dx, |mut x| {
+        let sigma = initial_stress::<D>(case, g, &[(released, h - x[D - 1])]);
+        x[D - 1] += base;
+        soil.push(x, released, released * dx.powi(D as i32), sigma, 0);
     });
     soil
+}
+
+/// The column's extent along y (3D).
+fn extent_y(column: &Column) -> Real {
+    column.width.unwrap_or(Real::INFINITY)
 }
 
 /// Boundary particles: every lattice point of the box grown by `layers`
