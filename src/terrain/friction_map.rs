@@ -123,11 +123,6 @@ impl FrictionMap {
         let y = if D == 3 { x[1] } else { 0.0 };
         self.grid.cell_of(x[0], y).map_or(base, |k| self.laws[k])
     }
-
-    /// The grid (the DEM's, without values) and every cell's law.
-    pub fn cells(&self) -> (&Raster, &[FrictionLaw]) {
-        (&self.grid, &self.laws)
-    }
 }
 
 #[cfg(test)]
