@@ -67,3 +67,11 @@ fn a_collapse_entrains_a_weak_layer_on_the_floor() {
     );
     assert!(front > 0.06 && front < 0.29, "front {front} m");
 }
+
+/// A tank's layer thinner than half a spacing would hold no particle: a
+/// one-line error naming the key, not a silent rigid floor.
+#[test]
+fn a_tank_layer_thinner_than_half_a_spacing_is_refused() {
+    let text = format!("{}[erodible]\nthickness = 0.001\n", common::COLUMN_2D);
+    common::assert_rejected(&text, &[], &["erodible.thickness", "0.001"]);
+}

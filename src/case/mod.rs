@@ -849,8 +849,10 @@ impl Case {
         checks: &mut Vec<(String, Real, Range)>,
     ) -> Result<(), String> {
         if let Some(e) = &self.erodible {
+            // At least one row of particles (the layer is rounded to whole spacings).
             let t = e.validate_tank()?;
-            checks.push(("erodible.thickness".into(), t, Range::Positive));
+            let dx = self.resolution.dx;
+            checks.push(("erodible.thickness".into(), t, Range::AtLeast(0.5 * dx)));
         }
         checks.push(("column.length".into(), column.length, Range::Positive));
         checks.push(("column.height".into(), column.height, Range::Positive));

@@ -28,6 +28,7 @@ use super::{Scene, initial_stress};
 use crate::case::site::{Release, Terrain};
 use crate::case::{Case, check_friction_value};
 use crate::particles::{Soil, check_count};
+use crate::simulation::ERODIBLE;
 use crate::space::{Real, Vector};
 use crate::terrain::bed::Bed;
 use crate::terrain::friction_map::FrictionMap;
@@ -217,7 +218,7 @@ fn fill<const D: usize>(
                 (0, released, [(released, depth), (0.0, 0.0)])
             } else {
                 let own = (layer - k) as Real * dx - 0.5 * dx;
-                (1, eroded, [(released, above), (eroded, own)])
+                (ERODIBLE, eroded, [(released, above), (eroded, own)])
             };
             let sigma = initial_stress::<D>(case, g, &over);
             soil.push(x, density, density * dx.powi(D as i32), sigma, material);

@@ -68,35 +68,30 @@ fn soil<const D: usize>(case: &Case, column: &Column, domain: &Domain) -> Soil<D
     let g = -case.gravity::<D>()[D - 1];
     let h = column.height;
     let mut soil = Soil::default();
-    let layer = case.erodible().and_then(|e| e.thickness);
-    if let (Some(t), Some(m)) = (layer, case.erodible_material()) {
-        // Whole spacings: the layer's rows and the column's meet at dx.
-        let levels = (t / dx).round();
+    // The layer in whole spacings: its rows and the column's meet at dx.
+    let levels = case
+        .erodible()
+        .and_then(|e| e.thickness)
+        .map_or(0.0, |t| (t / dx).round());
+    let base = levels * dx;
+    let column_extent = extent::<D>(column);
+    if let Some(m) = case.erodible_material() {
         let mut extent = interior::<D>(domain);
-        extent[D - 1] = levels * dx;
+        extent[D - 1] = base;
         lattice(Vector::<D>::zeros(), extent, dx, |x| {
-            let own = levels * dx - x[D - 1];
-            let over = if x[0] < column.length && (D == 2 || x[1] < extent_y(column)) {
-                h
-            } else {
-                0.0
-            };
+            let under_column = (0..D - 1).all(|a| x[a] < column_extent[a]);
+            let over = if under_column { h } else { 0.0 };
+            let own = base - x[D - 1];
             let sigma = initial_stress::<D>(case, g, &[(released, over), (m.density, own)]);
             soil.push(x, m.density, m.density * dx.powi(D as i32), sigma, ERODIBLE);
         });
     }
-    let base = layer.map_or(0.0, |t| (t / dx).round() * dx);
-    lattice(Vector::<D>::zeros(), extent::<D>(column), dx, |mut x| {
+    lattice(Vector::<D>::zeros(), column_extent, dx, |mut x| {
         let sigma = initial_stress::<D>(case, g, &[(released, h - x[D - 1])]);
         x[D - 1] += base;
         soil.push(x, released, released * dx.powi(D as i32), sigma, 0);
     });
     soil
-}
-
-/// The column's extent along y (3D).
-fn extent_y(column: &Column) -> Real {
-    column.width.unwrap_or(Real::INFINITY)
 }
 
 /// Boundary particles: every lattice point of the box grown by `layers`
