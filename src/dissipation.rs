@@ -196,6 +196,11 @@ impl MaterialPairs {
     }
 
     /// The pair of materials `a` and `b`.
+    /// Every pair's constants, row by row (material a's row, b's column).
+    pub(crate) fn table(&self) -> &[MaterialPair] {
+        &self.table
+    }
+
     #[inline(always)]
     pub fn get(&self, a: u16, b: u16) -> &MaterialPair {
         &self.table[a as usize * self.materials + b as usize]

@@ -156,7 +156,7 @@ impl<const D: usize> Integrator<D> {
 
     /// The physics of the simulation's current materials (an associated
     /// function, so that it borrows only the parameters of the integrator).
-    pub(crate) fn model<'a>(p: &Parameters<D>, sim: &'a Simulation<D>) -> Model<'a, D> {
+    pub fn model<'a>(p: &Parameters<D>, sim: &'a Simulation<D>) -> Model<'a, D> {
         Model {
             kernel: sim.kernel,
             materials: &sim.materials,

@@ -51,6 +51,12 @@ impl Kernel {
         }
     }
 
+    /// The kernel's form, `1/h` and its normalisation `a_D`, for the
+    /// device's copy of these formulas (`gpu`).
+    pub(crate) fn parts(&self) -> (KernelKind, Real, Real) {
+        (self.kind, self.inv_h, self.norm)
+    }
+
     pub fn h(&self) -> Real {
         self.h
     }

@@ -17,6 +17,7 @@ pub mod case;
 pub mod compare;
 pub mod dissipation;
 pub mod files;
+pub mod gpu;
 pub mod integrator;
 pub mod kernel;
 pub mod material;

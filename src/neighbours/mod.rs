@@ -28,7 +28,7 @@ mod pairs;
 
 /// Cells per search radius: the block searched reaches this many cells to
 /// each side.
-const REACH: usize = 2;
+pub(crate) const REACH: usize = 2;
 
 pub struct CellList<const D: usize> {
     origin: Vector<D>,

@@ -1,0 +1,256 @@
+//! The GPU path (issue 27, ARCHITECTURE.md "GPU"): the pieces of the step
+//! as WGSL compute shaders run through wgpu's Vulkan backend, on the same
+//! physics as the CPU. The state stays in f64 on the device, as on the CPU
+//! (`space` says why); the constants of every law are computed by the CPU
+//! code (`dissipation::MaterialPairs`, `kernel::Kernel`) and handed over as
+//! tables, so the shaders hold the pair and particle formulas only, and
+//! each pass is tested against its CPU counterpart term by term
+//! (`tests/gpu.rs`).
+//!
+//! Landed so far: the device (`Gpu`), the neighbour sort by cell
+//! (`cells::DeviceCells`, the CPU's order exactly) and the soil pair sums
+//! (`rates::DeviceRates`). The wall images, the stress update, the
+//! integrator and the friction laws are still CPU only, so no command runs
+//! on the device yet.
+//!
+//! Without a GPU, the software Vulkan device of Mesa (lavapipe; Debian's
+//! `mesa-vulkan-drivers` and `libvulkan1`) runs the same shaders on the
+//! CPU, exactly but slowly: the tests use it.
+
+pub mod cells;
+pub mod rates;
+
+use bytemuck::Pod;
+use wgpu::util::DeviceExt;
+
+/// What to tell a user whose machine offers no adapter.
+pub const NO_ADAPTER_HELP: &str = "no GPU adapter with 64-bit floats was found through Vulkan: \
+install the GPU's driver with Vulkan support, or Mesa's software device \
+(Debian/Ubuntu: apt install mesa-vulkan-drivers libvulkan1)";
+
+/// The device and its queue.
+pub struct Gpu {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    /// The adapter's name and type, for the bench and the run's header.
+    pub name: String,
+}
+
+/// Why no device could be opened.
+#[derive(Debug, thiserror::Error)]
+pub enum NoGpu {
+    #[error("{NO_ADAPTER_HELP}")]
+    NoAdapter,
+    #[error("the adapter {0} cannot open a device: {1}")]
+    Device(String, String),
+}
+
+/// The pipelines of one shader's entry points and their common bind
+/// group layout.
+struct Passes {
+    pipelines: Vec<wgpu::ComputePipeline>,
+    group: wgpu::BindGroupLayout,
+}
+
+/// Invocations per workgroup of the one-dimensional passes.
+const WORKGROUP: u32 = 256;
+
+impl Gpu {
+    /// The first Vulkan adapter with 64-bit floats (a hardware one before
+    /// a software one), with its own limits.
+    pub fn open() -> Result<Self, NoGpu> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+            backends: wgpu::Backends::VULKAN,
+            ..wgpu::InstanceDescriptor::new_without_display_handle()
+        });
+        let mut adapters: Vec<_> =
+            pollster::block_on(instance.enumerate_adapters(wgpu::Backends::VULKAN))
+                .into_iter()
+                .filter(|a| a.features().contains(wgpu::Features::SHADER_F64))
+                .collect();
+        adapters.sort_by_key(|a| a.get_info().device_type == wgpu::DeviceType::Cpu);
+        let adapter = adapters.into_iter().next().ok_or(NoGpu::NoAdapter)?;
+        let info = adapter.get_info();
+        let name = format!("{} ({:?})", info.name, info.device_type);
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("talus"),
+            required_features: wgpu::Features::SHADER_F64,
+            required_limits: adapter.limits(),
+            ..Default::default()
+        }))
+        .map_err(|e| NoGpu::Device(name.clone(), e.to_string()))?;
+        Ok(Self {
+            device,
+            queue,
+            name,
+        })
+    }
+
+    /// The compute pipelines of `entries` in `source`, over one bind group
+    /// of `bindings` storage buffers (read-write, at bindings 0, 1, ...),
+    /// and that group's layout: an explicit layout, so that a pass may
+    /// leave some of the buffers unused.
+    fn passes(&self, source: &str, entries: &[&str], bindings: u32) -> Passes {
+        let module = self
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: entries.first().copied(),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            });
+        let layout_entries: Vec<_> = (0..bindings)
+            .map(|binding| wgpu::BindGroupLayoutEntry {
+                binding,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Storage { read_only: false },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            })
+            .collect();
+        let group = self
+            .device
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: None,
+                entries: &layout_entries,
+            });
+        let layout = self
+            .device
+            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: None,
+                bind_group_layouts: &[Some(&group)],
+                immediate_size: 0,
+            });
+        let pipelines = entries
+            .iter()
+            .map(|entry| {
+                self.device
+                    .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                        label: Some(entry),
+                        layout: Some(&layout),
+                        module: &module,
+                        entry_point: Some(entry),
+                        compilation_options: Default::default(),
+                        cache: None,
+                    })
+            })
+            .collect();
+        Passes { pipelines, group }
+    }
+
+    /// A bind group of `layout` over `buffers`, at bindings 0, 1, ...
+    fn bind(&self, layout: &wgpu::BindGroupLayout, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
+        let entries: Vec<_> = buffers
+            .iter()
+            .enumerate()
+            .map(|(n, b)| wgpu::BindGroupEntry {
+                binding: n as u32,
+                resource: b.as_entire_binding(),
+            })
+            .collect();
+        self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout,
+            entries: &entries,
+        })
+    }
+
+    /// A storage buffer holding `data` (at least one element's room: a
+    /// binding may not be empty).
+    pub fn buffer<T: Pod>(&self, label: &str, data: &[T]) -> wgpu::Buffer {
+        let bytes: &[u8] = bytemuck::cast_slice(data);
+        let padded;
+        let contents = if bytes.is_empty() {
+            padded = vec![0u8; 8];
+            &padded[..]
+        } else {
+            bytes
+        };
+        self.device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_SRC
+                    | wgpu::BufferUsages::COPY_DST,
+            })
+    }
+
+    /// An uninitialised storage buffer of `len` elements of T.
+    fn empty<T: Pod>(&self, label: &str, len: usize) -> wgpu::Buffer {
+        self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: (len.max(1) * size_of::<T>()).next_multiple_of(8) as u64,
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_SRC
+                | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        })
+    }
+
+    /// Overwrites the start of `buffer` with `data`.
+    fn write<T: Pod>(&self, buffer: &wgpu::Buffer, data: &[T]) {
+        if !data.is_empty() {
+            self.queue
+                .write_buffer(buffer, 0, bytemuck::cast_slice(data));
+        }
+    }
+
+    /// The first `len` elements of `buffer`, once the work submitted has run.
+    fn read<T: Pod>(&self, buffer: &wgpu::Buffer, len: usize) -> Vec<T> {
+        if len == 0 {
+            return Vec::new();
+        }
+        let size = (len * size_of::<T>()) as u64;
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("read back"),
+            size: size.next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, Some(staging.size()));
+        self.queue.submit([encoder.finish()]);
+        let slice = staging.slice(..);
+        slice.map_async(wgpu::MapMode::Read, |result| {
+            result.expect("a read-back buffer maps");
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .expect("the device finishes its work");
+        let view = slice.get_mapped_range().expect("a mapped buffer reads");
+        bytemuck::cast_slice::<u8, T>(&view[..size as usize]).to_vec()
+    }
+
+    /// Records a dispatch of `pipeline` over `items` invocations (in
+    /// workgroups of `WORKGROUP`) into `encoder`.
+    fn dispatch(
+        encoder: &mut wgpu::CommandEncoder,
+        pipeline: &wgpu::ComputePipeline,
+        group: &wgpu::BindGroup,
+        items: u32,
+    ) {
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, group, &[]);
+        pass.dispatch_workgroups(items.div_ceil(WORKGROUP).max(1), 1, 1);
+    }
+
+    fn encoder(&self) -> wgpu::CommandEncoder {
+        self.device.create_command_encoder(&Default::default())
+    }
+
+    fn submit(&self, encoder: wgpu::CommandEncoder) {
+        self.queue.submit([encoder.finish()]);
+    }
+}
+
+/// The WGSL source of a pass in `D` dimensions: the dimension, the shared
+/// functions (`shaders/common.wgsl`), then the pass's own.
+fn source<const D: usize>(pass: &str) -> String {
+    format!(
+        "const D: u32 = {D}u;\nconst WORKGROUP: u32 = {WORKGROUP}u;\n{}\n{pass}",
+        include_str!("shaders/common.wgsl")
+    )
+}

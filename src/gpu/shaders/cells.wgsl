@@ -1,0 +1,154 @@
+// The cell list on the device (gpu::cells): a counting sort of the
+// particles by cell over the occupied block of cells, in the CPU's order
+// (neighbours::CellList: cells by linear index, axis 0 fastest; by particle
+// index inside a cell).
+
+@group(0) @binding(0) var<storage, read_write> grid: Grid;
+@group(0) @binding(1) var<storage, read_write> x: array<f64>;
+// Each particle's cell coordinates in the whole box (n D).
+@group(0) @binding(2) var<storage, read_write> coord: array<u32>;
+// The occupied block: lowest then highest coordinate per axis.
+@group(0) @binding(3) var<storage, read_write> bounds: array<atomic<u32>, 6>;
+// Each particle's cell in the block.
+@group(0) @binding(4) var<storage, read_write> key: array<u32>;
+// Particles per cell, then how many are placed.
+@group(0) @binding(5) var<storage, read_write> count: array<atomic<u32>>;
+// cell_start: start[c]..start[c + 1] indexes `sorted` for cell c.
+@group(0) @binding(6) var<storage, read_write> start: array<u32>;
+// The sums of each workgroup's cells, then their exclusive scan.
+@group(0) @binding(7) var<storage, read_write> block_sum: array<u32>;
+@group(0) @binding(8) var<storage, read_write> sorted: array<u32>;
+@group(0) @binding(9) var<storage, read_write> rank: array<u32>;
+
+// Cell coordinates, clamped to the box (CellList::coords), and the block.
+@compute @workgroup_size(WORKGROUP)
+fn coords(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if i >= grid.n {
+        return;
+    }
+    for (var a = 0u; a < D; a++) {
+        let top = f64(grid.dims[a] - 1u);
+        let f = min(max((x[i * D + a] - grid.origin[a]) * grid.inv_cell[a], 0.0), top);
+        let c = u32(floor(f));
+        coord[i * D + a] = c;
+        atomicMin(&bounds[a], c);
+        atomicMax(&bounds[3u + a], c);
+    }
+}
+
+// Each particle's cell in the block, counted.
+@compute @workgroup_size(WORKGROUP)
+fn count_cells(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if i >= grid.n {
+        return;
+    }
+    var cell = 0u;
+    for (var a = i32(D) - 1; a >= 0; a--) {
+        cell = cell * grid.extent[a] + (coord[i * D + u32(a)] - grid.first[a]);
+    }
+    key[i] = cell;
+    atomicAdd(&count[cell], 1u);
+}
+
+var<workgroup> partial: array<u32, WORKGROUP>;
+
+// The inclusive scan of each workgroup's counts into start[c + 1]
+// (Hillis-Steele), and the workgroup's total.
+@compute @workgroup_size(WORKGROUP)
+fn scan_blocks(
+    @builtin(global_invocation_id) id: vec3<u32>,
+    @builtin(local_invocation_id) local: vec3<u32>,
+    @builtin(workgroup_id) group: vec3<u32>,
+) {
+    let c = id.x;
+    var value = 0u;
+    if c < grid.cells {
+        value = atomicLoad(&count[c]);
+    }
+    partial[local.x] = value;
+    workgroupBarrier();
+    for (var offset = 1u; offset < WORKGROUP; offset = offset * 2u) {
+        var add = 0u;
+        if local.x >= offset {
+            add = partial[local.x - offset];
+        }
+        workgroupBarrier();
+        partial[local.x] = partial[local.x] + add;
+        workgroupBarrier();
+    }
+    if c < grid.cells {
+        start[c + 1u] = partial[local.x];
+    }
+    if local.x == WORKGROUP - 1u {
+        block_sum[group.x] = partial[local.x];
+    }
+}
+
+// The exclusive scan of the workgroups' totals, by one invocation.
+@compute @workgroup_size(1)
+fn scan_sums() {
+    let blocks = (grid.cells + WORKGROUP - 1u) / WORKGROUP;
+    var total = 0u;
+    for (var b = 0u; b < blocks; b++) {
+        let s = block_sum[b];
+        block_sum[b] = total;
+        total = total + s;
+    }
+}
+
+// Each cell's start offset by its workgroup's, and the counts cleared for
+// the scatter.
+@compute @workgroup_size(WORKGROUP)
+fn add_offsets(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>) {
+    let c = id.x;
+    if c < grid.cells {
+        start[c + 1u] = start[c + 1u] + block_sum[group.x];
+        atomicStore(&count[c], 0u);
+    }
+    if c == 0u {
+        start[0] = 0u;
+    }
+}
+
+// Each particle into its cell, in whatever order the atomics give.
+@compute @workgroup_size(WORKGROUP)
+fn scatter(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if i >= grid.n {
+        return;
+    }
+    let cell = key[i];
+    sorted[start[cell] + atomicAdd(&count[cell], 1u)] = i;
+}
+
+// Each cell's particles by index (insertion sort: a cell holds a few), the
+// order the CPU's stable counting sort gives.
+@compute @workgroup_size(WORKGROUP)
+fn order_cells(@builtin(global_invocation_id) id: vec3<u32>) {
+    let c = id.x;
+    if c >= grid.cells {
+        return;
+    }
+    let first = start[c];
+    let end = start[c + 1u];
+    for (var k = first + 1u; k < end; k++) {
+        let p = sorted[k];
+        var m = k;
+        while m > first && sorted[m - 1u] > p {
+            sorted[m] = sorted[m - 1u];
+            m = m - 1u;
+        }
+        sorted[m] = p;
+    }
+}
+
+// The position of each particle in `sorted`.
+@compute @workgroup_size(WORKGROUP)
+fn ranks(@builtin(global_invocation_id) id: vec3<u32>) {
+    let k = id.x;
+    if k < grid.n {
+        rank[sorted[k]] = k;
+    }
+}

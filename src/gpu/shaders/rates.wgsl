@@ -1,0 +1,289 @@
+// The soil pair sums on the device (gpu::rates): physics::Model::rates's
+// pass over the soil neighbours as a gather, one invocation per particle
+// over the 5^D block of cells around it, each pair's terms those of
+// physics::Model::soil_pair (docs/PHYSICS.md sections 1, 4, 5).
+
+// The constants of the pair terms (gpu::rates::Constants).
+struct Model {
+    kernel: Kernel,
+    materials: u32,
+    // 1: the constant viscosity acts on every pair; 0: the artificial one
+    // on approaching pairs only (dissipation::Viscosity).
+    constant_viscosity: u32,
+    // 0: no pressure jump; 1: on separating pairs; 2: on all.
+    riemann: u32,
+    pad: u32,
+    support2: f64,
+    inv_w_dx: f64,
+    art_epsilon: f64,
+    art_n: f64,
+    softening: f64,
+    riemann_limiter: f64,
+    gravity: array<f64, 3>,
+}
+
+@group(0) @binding(0) var<storage, read_write> model: Model;
+@group(0) @binding(1) var<storage, read_write> grid: Grid;
+@group(0) @binding(2) var<storage, read_write> x: array<f64>;
+@group(0) @binding(3) var<storage, read_write> v: array<f64>;
+@group(0) @binding(4) var<storage, read_write> rho: array<f64>;
+@group(0) @binding(5) var<storage, read_write> mass: array<f64>;
+// The stress as six components xx, yy, zz, xy, xz, yz (space::Sym3).
+@group(0) @binding(6) var<storage, read_write> sigma: array<f64>;
+@group(0) @binding(7) var<storage, read_write> material: array<u32>;
+// Per pair of materials: the viscosity constant and the mean sound speed
+// (dissipation::MaterialPair).
+@group(0) @binding(8) var<storage, read_write> pairs: array<f64>;
+// Each particle's artificial stress R (D x D, row-major), and whether it
+// has one.
+@group(0) @binding(9) var<storage, read_write> art: array<f64>;
+@group(0) @binding(10) var<storage, read_write> has_art: array<u32>;
+@group(0) @binding(11) var<storage, read_write> coord: array<u32>;
+@group(0) @binding(12) var<storage, read_write> start: array<u32>;
+@group(0) @binding(13) var<storage, read_write> sorted: array<u32>;
+// Each particle's rates: drho, grad v (D x D, row-major), dv/dt, and the
+// number of soil neighbours (gpu::rates::STRIDE values).
+@group(0) @binding(14) var<storage, read_write> rate: array<f64>;
+
+const STRIDE: u32 = 2u + D * D + D;
+
+// Component of space::Sym3 holding entry (r, c).
+fn sym_index(r: u32, c: u32) -> u32 {
+    if r == c {
+        return r;
+    }
+    return r + c + 2u;
+}
+
+// The in-plane stress entry (r, c) of particle i.
+fn stress(i: u32, r: u32, c: u32) -> f64 {
+    return sigma[i * 6u + sym_index(r, c)];
+}
+
+// Whether every eigenvalue of the in-plane stress is <= 0 by Gershgorin
+// (physics::compressed).
+fn compressed(i: u32) -> bool {
+    for (var r = 0u; r < D; r++) {
+        var disc = stress(i, r, r);
+        for (var c = 0u; c < D; c++) {
+            if c != r {
+                disc = disc + abs(stress(i, r, c));
+            }
+        }
+        if disc > 0.0 {
+            return false;
+        }
+    }
+    return true;
+}
+
+// The artificial stress of Eq. 18 (physics::artificial_stress): the
+// in-plane stress diagonalised by cyclic Jacobi rotations
+// (space::symmetric_eigen), R_kk = -epsilon eta_k / rho^2 on eta_k > 0,
+// rotated back.
+@compute @workgroup_size(WORKGROUP)
+fn artificial(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if i >= grid.n {
+        return;
+    }
+    var a: array<array<f64, 3>, 3>;
+    var q: array<array<f64, 3>, 3>;
+    var scale: f64 = 0.0;
+    for (var r = 0u; r < D; r++) {
+        for (var c = 0u; c < D; c++) {
+            a[r][c] = stress(i, r, c);
+            q[r][c] = select(f64(0.0), f64(1.0), r == c);
+            scale = max(scale, abs(a[r][c]));
+            art[i * D * D + r * D + c] = 0.0;
+        }
+    }
+    has_art[i] = 0u;
+    if model.art_epsilon == 0.0 || compressed(i) || scale == 0.0 {
+        return;
+    }
+    for (var sweep = 0; sweep < 32; sweep++) {
+        var off: f64 = 0.0;
+        for (var p = 0u; p < D; p++) {
+            for (var r = p + 1u; r < D; r++) {
+                off = max(off, abs(a[p][r]));
+            }
+        }
+        if off <= 2.220446049250313e-16 * 1e-3 * scale {
+            break;
+        }
+        for (var p = 0u; p < D; p++) {
+            for (var r = p + 1u; r < D; r++) {
+                let apr = a[p][r];
+                if apr == 0.0 {
+                    continue;
+                }
+                let theta = (a[r][r] - a[p][p]) / (2.0 * apr);
+                var t = sign(theta) / (abs(theta) + sqrt(theta * theta + 1.0));
+                if theta == 0.0 {
+                    t = 1.0;
+                }
+                let cs = 1.0 / sqrt(t * t + 1.0);
+                let sn = t * cs;
+                for (var k = 0u; k < D; k++) {
+                    let akp = a[k][p];
+                    let akr = a[k][r];
+                    a[k][p] = cs * akp - sn * akr;
+                    a[k][r] = sn * akp + cs * akr;
+                }
+                for (var k = 0u; k < D; k++) {
+                    let apk = a[p][k];
+                    let ark = a[r][k];
+                    a[p][k] = cs * apk - sn * ark;
+                    a[r][k] = sn * apk + cs * ark;
+                }
+                for (var k = 0u; k < D; k++) {
+                    let qkp = q[k][p];
+                    let qkr = q[k][r];
+                    q[k][p] = cs * qkp - sn * qkr;
+                    q[k][r] = sn * qkp + cs * qkr;
+                }
+            }
+        }
+    }
+    let rho_i = rho[i];
+    var any = false;
+    for (var r = 0u; r < D; r++) {
+        for (var c = 0u; c < D; c++) {
+            var sum: f64 = 0.0;
+            for (var k = 0u; k < D; k++) {
+                let eta = a[k][k];
+                if eta > 0.0 {
+                    sum = sum + q[r][k] * (-model.art_epsilon * eta / (rho_i * rho_i)) * q[c][k];
+                }
+            }
+            art[i * D * D + r * D + c] = sum;
+            any = any || sum != 0.0;
+        }
+    }
+    has_art[i] = select(0u, 1u, any);
+}
+
+// Particle i's sums over its soil neighbours j (0 < r_ij < 2h):
+// drho_i/dt = sum_j m_j v_ij . grad_i W_ij,
+// L_i = -sum_j V_j v_ij (x) grad_i W_ij,
+// dv_i/dt = sum_j m_j f_ij + g, f_ij = [(sigma_i + sigma_j)/(rho_i rho_j)
+// - Pi_ij I + F_ij^n (R_i + R_j)] grad_i W_ij.
+@compute @workgroup_size(WORKGROUP)
+fn sums(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x >= grid.n {
+        return;
+    }
+    let i = sorted[id.x];
+    var lo: array<u32, 3>;
+    var hi: array<u32, 3>;
+    var cell: array<u32, 3>;
+    for (var a = 0u; a < D; a++) {
+        let c = coord[i * D + a];
+        lo[a] = max(c, grid.first[a] + 2u) - 2u;
+        hi[a] = min(c + 2u, grid.first[a] + grid.extent[a] - 1u);
+        cell[a] = lo[a];
+    }
+    let mi = material[i];
+    let rho_i = rho[i];
+    let art_i = has_art[i] != 0u;
+    var drho: f64 = 0.0;
+    var grad_v: array<f64, 9>;
+    var acc: array<f64, 3>;
+    var neighbours = 0u;
+    loop {
+        var linear = 0u;
+        for (var a = i32(D) - 1; a >= 0; a--) {
+            linear = linear * grid.extent[a] + (cell[a] - grid.first[a]);
+        }
+        for (var k = start[linear]; k < start[linear + 1u]; k++) {
+            let j = sorted[k];
+            var xij: array<f64, 3>;
+            var r2: f64 = 0.0;
+            for (var a = 0u; a < D; a++) {
+                xij[a] = x[i * D + a] - x[j * D + a];
+                r2 = r2 + xij[a] * xij[a];
+            }
+            if !(r2 < model.support2 && r2 > 0.0) {
+                continue;
+            }
+            let r = sqrt(r2);
+            let dw = kernel_dw(model.kernel, r);
+            var grad: array<f64, 3>;
+            var vij: array<f64, 3>;
+            var vx: f64 = 0.0;
+            for (var a = 0u; a < D; a++) {
+                grad[a] = xij[a] * (dw / r);
+                vij[a] = v[i * D + a] - v[j * D + a];
+                vx = vx + vij[a] * xij[a];
+            }
+            let rho_j = rho[j];
+            let volume_j = mass[j] / rho_j;
+            let pair = (mi * model.materials + material[j]) * 2u;
+            let inv_rho2 = 1.0 / (rho_i * rho_j);
+            var pi: f64 = 0.0;
+            if model.constant_viscosity == 1u || vx < 0.0 {
+                pi = pi + pairs[pair] * vx / ((r2 + model.softening) * (rho_i + rho_j));
+            }
+            if model.riemann == 2u || (model.riemann == 1u && vx > 0.0) {
+                let c = pairs[pair + 1u];
+                let u = vx / r;
+                let p = -(0.5 * (rho_i + rho_j)) * c * u * min(model.riemann_limiter * abs(u) / c, 1.0);
+                pi = pi + p * inv_rho2;
+            }
+            let art_pair = art_i || has_art[j] != 0u;
+            var fw: f64 = 0.0;
+            if art_pair {
+                fw = pow_f64(kernel_w(model.kernel, r) * model.inv_w_dx, model.art_n);
+            }
+            let m_j = rho_j * volume_j;
+            var dot: f64 = 0.0;
+            for (var a = 0u; a < D; a++) {
+                var f = (stress(i, a, 0u) + stress(j, a, 0u)) * grad[0];
+                for (var c = 1u; c < D; c++) {
+                    f = f + (stress(i, a, c) + stress(j, a, c)) * grad[c];
+                }
+                f = f * inv_rho2 - grad[a] * pi;
+                if art_pair {
+                    var s: f64 = 0.0;
+                    for (var c = 0u; c < D; c++) {
+                        s = s + (art[i * D * D + a * D + c] + art[j * D * D + a * D + c]) * grad[c];
+                    }
+                    f = f + s * fw;
+                }
+                acc[a] = acc[a] + f * m_j;
+                dot = dot + vij[a] * grad[a];
+                for (var c = 0u; c < D; c++) {
+                    grad_v[a * D + c] = grad_v[a * D + c] + (-(vij[a] * volume_j)) * grad[c];
+                }
+            }
+            drho = drho + m_j * dot;
+            neighbours++;
+        }
+        // The next cell of the block, axis 0 fastest.
+        var a = 0u;
+        loop {
+            if a == D {
+                break;
+            }
+            cell[a]++;
+            if cell[a] <= hi[a] {
+                break;
+            }
+            cell[a] = lo[a];
+            a++;
+        }
+        if a == D {
+            break;
+        }
+    }
+    let out = i * STRIDE;
+    rate[out] = drho;
+    for (var c = 0u; c < D * D; c++) {
+        rate[out + 1u + c] = grad_v[c];
+    }
+    for (var a = 0u; a < D; a++) {
+        rate[out + 1u + D * D + a] = acc[a] + model.gravity[a];
+    }
+    rate[out + 1u + D * D + D] = f64(neighbours);
+}
