@@ -611,7 +611,7 @@ impl<const D: usize> Buffers<D> {
 
     /// What the friction walls do to each particle, in the same order;
     /// empty in a case without friction walls.
-    pub(crate) fn contacts(&self) -> &[Contact<D>] {
+    pub fn contacts(&self) -> &[Contact<D>] {
         &self.contacts
     }
 }

@@ -3,7 +3,8 @@
 //! .ci/run installs. A machine with neither fails these tests with the line
 //! that says how to get one.
 
-use talus::boundary::Walls;
+use talus::boundary::friction::Contact;
+use talus::boundary::{WallCondition, Walls};
 use talus::case::Case;
 use talus::gpu::Gpu;
 use talus::gpu::cells::DeviceCells;
@@ -92,59 +93,114 @@ fn shaken<const D: usize>(case: &Case, seed: u64) -> Simulation<D> {
     sim
 }
 
-/// The CPU's rates of `sim`'s soil with no walls, by particle index.
-fn cpu_rates<const D: usize>(sim: &Simulation<D>) -> Vec<Rate<D>> {
+/// Whether `sim` has friction walls (their contacts are wanted).
+fn friction<const D: usize>(sim: &Simulation<D>) -> bool {
+    sim.walls.condition.contains(&WallCondition::Friction)
+}
+
+/// The CPU's rates of `sim`'s soil beside `walls`, and with `friction` the
+/// friction walls' contacts, by particle index.
+fn cpu_rates<const D: usize>(
+    sim: &Simulation<D>,
+    walls: &Walls<D>,
+    friction: bool,
+) -> (Vec<Rate<D>>, Vec<Contact<D>>) {
     let model = Integrator::model(&Parameters::of(sim.case()), sim);
     let mut soil_cells = sim.cell_list();
     soil_cells.build(&sim.soil.x);
-    let walls = Walls::<D>::default();
     let mut wall_cells = sim.cell_list();
     wall_cells.build(&walls.x);
+    wall_cells.mark_reach();
     let around = Neighbourhood {
         soil: &sim.soil,
         state: &sim.soil.state,
-        walls: &walls,
+        walls,
         soil_cells: &soil_cells,
         wall_cells: &wall_cells,
     };
     let mut buffers = Buffers::default();
-    model.rates(&around, &mut buffers, false);
+    model.rates(&around, &mut buffers, friction);
     let rank = soil_cells.rank();
-    (0..sim.soil.x.len())
-        .map(|i| buffers.rates()[rank[i] as usize])
+    let by_index = |k: usize| rank[k] as usize;
+    let n = sim.soil.x.len();
+    let contacts = buffers.contacts();
+    (
+        (0..n).map(|k| buffers.rates()[by_index(k)]).collect(),
+        (0..contacts.len()).map(|k| contacts[by_index(k)]).collect(),
+    )
+}
+
+/// The largest difference between `got` and `expected` relative to the
+/// largest magnitude of `expected`, in each of `fields`.
+fn worst<T>(
+    got: &[T],
+    expected: &[T],
+    fields: &[(&str, fn(&T) -> Vec<Real>)],
+) -> Vec<(String, Real)> {
+    fields
+        .iter()
+        .map(|(name, field)| {
+            let scale = expected
+                .iter()
+                .flat_map(field)
+                .map(Real::abs)
+                .fold(0.0, Real::max);
+            let mut worst: Real = 0.0;
+            for (g, e) in got.iter().zip(expected) {
+                for (g, e) in field(g).iter().zip(field(e)) {
+                    worst = worst.max((g - e).abs() / scale);
+                }
+            }
+            assert!(
+                scale > 0.0,
+                "{name} is zero everywhere: the test tests nothing"
+            );
+            (name.to_string(), worst)
+        })
         .collect()
 }
 
-/// The device's rates of `sim`'s soil equal the CPU's within 1e-12 of each
-/// field's largest value, and the neighbour counts exactly.
-fn check_rates<const D: usize>(gpu: &Gpu, sim: &Simulation<D>, what: &str) {
-    let expected = cpu_rates(sim);
+/// The device's rates of `sim`'s soil (beside its walls, or none with
+/// `no_walls`) equal the CPU's within 1e-12 of each field's largest value,
+/// the neighbour counts exactly, and so do the friction walls' contacts.
+fn check_rates<const D: usize>(gpu: &Gpu, sim: &Simulation<D>, no_walls: bool, what: &str) {
+    let walls = if no_walls {
+        Walls::default()
+    } else {
+        sim.walls.clone()
+    };
+    let friction = friction(sim) && !no_walls;
+    let (expected, expected_contacts) = cpu_rates(sim, &walls, friction);
     let model = Integrator::model(&Parameters::of(sim.case()), sim);
-    let mut device = DeviceRates::new(gpu, &model, sim.lo, sim.hi).unwrap();
-    let got = device.rates(gpu, &sim.soil, &sim.soil.state);
-    type Field<const D: usize> = fn(&Rate<D>) -> Vec<Real>;
-    let fields: [(&str, Field<D>); 3] = [
-        ("drho", |s| vec![s.drho]),
-        ("grad_v", |s| s.grad_v.iter().copied().collect()),
-        ("acc", |s| s.acc.iter().copied().collect()),
-    ];
-    for (name, field) in fields {
-        let scale = expected
-            .iter()
-            .flat_map(field)
-            .map(Real::abs)
-            .fold(0.0, Real::max);
-        assert!(scale > 0.0, "{what}: {name}");
-        let mut worst: Real = 0.0;
-        for (i, (g, e)) in got.iter().zip(&expected).enumerate() {
-            assert_eq!(
-                g.neighbours, e.neighbours,
-                "{what}: particle {i}'s neighbours"
-            );
-            for (g, e) in field(g).iter().zip(field(e)) {
-                worst = worst.max((g - e).abs() / scale);
-            }
-        }
+    let mut device = DeviceRates::new(gpu, &model, (sim.lo, sim.hi), &walls, friction).unwrap();
+    let (got, contacts) = device.rates(gpu, &sim.soil, &sim.soil.state);
+    for (i, (g, e)) in got.iter().zip(&expected).enumerate() {
+        assert_eq!(
+            g.neighbours, e.neighbours,
+            "{what}: particle {i}'s neighbours"
+        );
+    }
+    let mut worsts = worst(
+        &got,
+        &expected,
+        &[
+            ("drho", |s| vec![s.drho]),
+            ("grad_v", |s| s.grad_v.iter().copied().collect()),
+            ("acc", |s| s.acc.iter().copied().collect()),
+        ],
+    );
+    assert_eq!(contacts.len(), expected_contacts.len(), "{what}: contacts");
+    if !contacts.is_empty() {
+        worsts.extend(worst(
+            &contacts,
+            &expected_contacts,
+            &[
+                ("push", |c| c.push.iter().copied().collect()),
+                ("basal", |c| vec![c.basal]),
+            ],
+        ));
+    }
+    for (name, worst) in worsts {
         assert!(
             worst <= 1e-12,
             "{what}: {name} differs by {worst:.2e} of its largest value"
@@ -152,15 +208,15 @@ fn check_rates<const D: usize>(gpu: &Gpu, sim: &Simulation<D>, what: &str) {
     }
 }
 
-/// The shipped Bui case at dx 10 mm (20 x 10 soil particles), with its
-/// material's keys `without` and `overrides`.
+/// The shipped Bui case at dx 10 mm (20 x 10 soil particles), without the
+/// keys `without` ("section.key") and with `overrides`.
 fn bui_with(without: &[&str], overrides: &[&str]) -> Case {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/bui2008.toml");
     let mut table: toml::Table = std::fs::read_to_string(&path).unwrap().parse().unwrap();
     table.remove("reference");
-    let material = table["material"].as_table_mut().unwrap();
-    for key in without {
-        material.remove(*key);
+    for path in without {
+        let (section, key) = path.split_once('.').unwrap();
+        table[section].as_table_mut().unwrap().remove(key);
     }
     let overrides: Vec<String> = ["resolution.dx=0.01"]
         .iter()
@@ -177,32 +233,41 @@ fn bui_with(without: &[&str], overrides: &[&str]) -> Case {
 }
 
 #[test]
-fn the_devices_soil_pair_sums_are_the_cpus() {
+fn the_devices_pair_sums_are_the_cpus() {
     let gpu = gpu();
     // The Bui case as shipped: constant viscosity on every pair, the
-    // pressure jump on separating pairs, the artificial stress.
-    let bui = bui_with(&[], &[]);
-    check_rates(
-        &gpu,
-        &shaken::<2>(&bui, 5),
-        "2D, constant viscosity, jump on separating pairs",
-    );
-    // The paper's artificial viscosity (approaching pairs), the jump on
-    // every pair, the Wendland kernel.
+    // pressure jump on separating pairs, the artificial stress, friction
+    // walls with a law of stresses on the bed (their basal share), the
+    // wall viscosity off.
+    let voellmy = [
+        "boundary.friction.law=\"voellmy\"",
+        "boundary.friction.xi=500",
+        "boundary.friction.mu=0.3",
+    ];
+    let bui = bui_with(&[], &voellmy);
+    let sim = shaken::<2>(&bui, 5);
+    check_rates(&gpu, &sim, true, "2D, soil alone");
+    check_rates(&gpu, &sim, false, "2D, friction walls");
+    // The paper's artificial viscosity (approaching pairs, on the walls
+    // too), the jump on every pair, the Wendland kernel, no-slip walls
+    // with the hydrostatic wall pressure.
     let paper = bui_with(
-        &["kinematic_viscosity"],
+        &["material.kinematic_viscosity", "boundary.friction"],
         &[
             "material.viscosity_alpha=0.1",
             "dissipation.riemann_pairs=\"all\"",
+            "dissipation.wall_viscosity=true",
             "numerics.kernel=\"wendland_c2\"",
+            "boundary.condition=\"no_slip\"",
+            "boundary.wall_pressure=\"hydrostatic\"",
         ],
     );
-    check_rates(
-        &gpu,
-        &shaken::<2>(&paper, 6),
-        "2D, artificial viscosity, jump on all pairs",
-    );
-    // A 3D block, artificial viscosity, no jump.
+    check_rates(&gpu, &shaken::<2>(&paper, 6), false, "2D, no-slip walls");
+    // A 3D block on free-slip walls, artificial viscosity, no jump.
     let block = talus::bench::block3d(600);
-    check_rates(&gpu, &shaken::<3>(&block, 7), "3D, artificial viscosity");
+    let mut sim = shaken::<3>(&block, 7);
+    for c in &mut sim.walls.condition {
+        *c = WallCondition::FreeSlip;
+    }
+    check_rates(&gpu, &sim, false, "3D, free-slip walls");
 }

@@ -106,7 +106,7 @@ fn lucas_u_w() -> Real {
 /// acceleration `tau basal_i / rho_i` of particle i, and the push is
 /// `|sigma_nn| basal / rho` of the particle's own normal stress.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Contact<const D: usize> {
+pub struct Contact<const D: usize> {
     pub push: Vector<D>,
     pub basal: Real,
 }

@@ -1,6 +1,6 @@
 //! The soil pair sums on the device (`shaders/rates.wgsl`): what
 //! `physics::Model::rates` sums over each particle's soil neighbours, with
-//! gravity, as a gather (each particle visits its neighbours, where the CPU
+//! the wall images and gravity, as a gather (each particle visits its neighbours, where the CPU
 //! visits each pair once and adds it to both), so the sums differ from the
 //! CPU's only by the order of the additions. Two passes: each particle's
 //! artificial stress, then the sums. The pair constants are the CPU's own
@@ -9,6 +9,8 @@
 
 use super::cells::DeviceCells;
 use super::{Gpu, Passes, source};
+use crate::boundary::friction::Contact;
+use crate::boundary::{WallCondition, WallPressure, Walls};
 use crate::dissipation::{MaterialPairs, RiemannPairs, Viscosity};
 use crate::kernel::KernelKind;
 use crate::particles::{Soil, State};
@@ -34,6 +36,10 @@ struct Constants {
     materials: u32,
     constant_viscosity: u32,
     riemann: u32,
+    hydrostatic: u32,
+    wall_viscosity: u32,
+    basal_share: u32,
+    friction: u32,
     pad: u32,
     support2: f64,
     inv_w_dx: f64,
@@ -41,11 +47,18 @@ struct Constants {
     art_n: f64,
     softening: f64,
     riemann_limiter: f64,
+    riemann_wall_limiter: f64,
+    wall_volume: f64,
     gravity: [f64; 3],
 }
 
 impl Constants {
-    fn of<const D: usize>(model: &Model<'_, D>, pairs: &MaterialPairs) -> Self {
+    fn of<const D: usize>(
+        model: &Model<'_, D>,
+        pairs: &MaterialPairs,
+        walls: &Walls<D>,
+        friction: bool,
+    ) -> Self {
         let (kind, inv_h, norm) = model.kernel.parts();
         let d = &model.dissipation;
         let mut gravity = [0.0; 3];
@@ -69,6 +82,10 @@ impl Constants {
                 (true, RiemannPairs::Separating) => 1,
                 (true, RiemannPairs::All) => 2,
             },
+            hydrostatic: (model.wall_pressure == WallPressure::Hydrostatic) as u32,
+            wall_viscosity: d.wall_viscosity as u32,
+            basal_share: model.basal_share as u32,
+            friction: friction as u32,
             pad: 0,
             support2: model.kernel.support().powi(2),
             inv_w_dx: model.inv_w_dx,
@@ -76,6 +93,8 @@ impl Constants {
             art_n: model.artificial_stress.n,
             softening: pairs.softening,
             riemann_limiter: d.riemann_limiter,
+            riemann_wall_limiter: d.riemann_wall_limiter,
+            wall_volume: walls.volume,
             gravity,
         }
     }
@@ -87,22 +106,36 @@ const fn stride(d: usize) -> usize {
     2 + d * d + d
 }
 
-/// The pair sums' passes, the cell list they search, and their buffers.
+/// The wall particles on the device and their cell list (built once: the
+/// walls do not move).
+struct DeviceWalls<const D: usize> {
+    cells: DeviceCells<D>,
+    x: wgpu::Buffer,
+    normal: wgpu::Buffer,
+    condition: wgpu::Buffer,
+}
+
+/// The pair sums' passes, the cell lists they search, and their buffers.
 pub struct DeviceRates<const D: usize> {
     passes: Passes,
     pub cells: DeviceCells<D>,
+    walls: DeviceWalls<D>,
+    /// Whether the friction walls' contacts are wanted.
+    friction: bool,
     constants: wgpu::Buffer,
     pairs: wgpu::Buffer,
 }
 
 impl<const D: usize> DeviceRates<D> {
-    /// The device's pair sums of `model` over particles in `[lo, hi]`; an
-    /// error names what of `model` the device does not have yet.
+    /// The device's pair sums of `model` over particles in `[lo, hi]` beside
+    /// `walls`, with `friction` the friction walls' contacts; an error
+    /// names what of `model` the device does not have yet.
     pub fn new(
         gpu: &Gpu,
         model: &Model<'_, D>,
-        lo: Vector<D>,
-        hi: Vector<D>,
+        (lo, hi): (Vector<D>, Vector<D>),
+        walls: &Walls<D>,
+        friction: bool,
     ) -> Result<Self, String> {
         if model.materials.iter().any(|m| m.mu_i.is_some()) {
             return Err("the device's pair sums do not have the mu(I) rheology yet".into());
@@ -115,26 +148,51 @@ impl<const D: usize> DeviceRates<D> {
             .flat_map(|p| [p.viscosity, p.sound_speed])
             .collect();
         let src = source::<D>(include_str!("shaders/rates.wgsl"));
+        let support = model.kernel.support();
+        let condition: Vec<u32> = walls
+            .condition
+            .iter()
+            .map(|c| match c {
+                WallCondition::NoSlip => 0,
+                WallCondition::FreeSlip => 1,
+                WallCondition::Friction => 2,
+            })
+            .collect();
+        let walls_x = gpu.buffer("wall x", &flat(&walls.x));
+        let mut wall_cells = DeviceCells::new(gpu, lo, hi, support);
+        wall_cells.build(gpu, &walls_x, walls.len());
+        let constants = Constants::of(model, &pairs, walls, friction);
         Ok(Self {
-            passes: gpu.passes(&src, &["artificial", "sums"], 15),
-            cells: DeviceCells::new(gpu, lo, hi, model.kernel.support()),
-            constants: gpu.buffer("constants", &[Constants::of(model, &pairs)]),
+            passes: gpu.passes(&src, &["artificial", "sums"], 22),
+            cells: DeviceCells::new(gpu, lo, hi, support),
+            walls: DeviceWalls {
+                cells: wall_cells,
+                x: walls_x,
+                normal: gpu.buffer("wall normal", &flat(&walls.normal)),
+                condition: gpu.buffer("wall condition", &condition),
+            },
+            friction,
+            constants: gpu.buffer("constants", &[constants]),
             pairs: gpu.buffer("pairs", &table),
         })
     }
 
-    /// Every soil particle's rates at `state` (`physics::Model::rates` of
-    /// a case without walls), by particle index.
-    pub fn rates(&mut self, gpu: &Gpu, soil: &Soil<D>, state: &State<D>) -> Vec<Rate<D>> {
+    /// Every soil particle's rates at `state` (`physics::Model::rates`),
+    /// and with friction walls what they do to each, by particle index.
+    pub fn rates(
+        &mut self,
+        gpu: &Gpu,
+        soil: &Soil<D>,
+        state: &State<D>,
+    ) -> (Vec<Rate<D>>, Vec<Contact<D>>) {
         let n = state.x.len();
-        let flat =
-            |v: &[Vector<D>]| -> Vec<f64> { v.iter().flat_map(|x| x.iter().copied()).collect() };
         let sigma: Vec<f64> = state.sigma.iter().flat_map(|s| s.0).collect();
         let material: Vec<u32> = soil.material.iter().map(|&m| m as u32).collect();
         let x = gpu.buffer("x", &flat(&state.x));
         let rate = gpu.empty::<f64>("rate", n * stride(D));
+        let contact = gpu.empty::<f64>("contact", n * (D + 1));
         self.cells.build(gpu, &x, n);
-        let c = &self.cells;
+        let (c, w) = (&self.cells, &self.walls);
         let group = gpu.bind(
             &self.passes.group,
             &[
@@ -153,6 +211,13 @@ impl<const D: usize> DeviceRates<D> {
                 &c.start,
                 &c.sorted,
                 &rate,
+                &w.cells.grid_buffer,
+                &w.x,
+                &w.normal,
+                &w.condition,
+                &w.cells.start,
+                &w.cells.sorted,
+                &contact,
             ],
         );
         let mut encoder = gpu.encoder();
@@ -161,7 +226,7 @@ impl<const D: usize> DeviceRates<D> {
         }
         gpu.submit(encoder);
         let values: Vec<f64> = gpu.read(&rate, n * stride(D));
-        values
+        let rates = values
             .chunks_exact(stride(D))
             .map(|r| Rate {
                 drho: r[0],
@@ -169,6 +234,24 @@ impl<const D: usize> DeviceRates<D> {
                 acc: Vector::<D>::from_column_slice(&r[1 + D * D..1 + D * D + D]),
                 neighbours: r[1 + D * D + D] as u32,
             })
-            .collect()
+            .collect();
+        let contacts = if self.friction {
+            let values: Vec<f64> = gpu.read(&contact, n * (D + 1));
+            values
+                .chunks_exact(D + 1)
+                .map(|c| Contact {
+                    push: Vector::<D>::from_column_slice(&c[..D]),
+                    basal: c[D],
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        (rates, contacts)
     }
+}
+
+/// Vectors as the shaders read them: D values each, one after the other.
+fn flat<const D: usize>(v: &[Vector<D>]) -> Vec<f64> {
+    v.iter().flat_map(|x| x.iter().copied()).collect()
 }

@@ -12,6 +12,16 @@ struct Model {
     constant_viscosity: u32,
     // 0: no pressure jump; 1: on separating pairs; 2: on all.
     riemann: u32,
+    // 1: the wall images carry the hydrostatic pressure
+    // (boundary::WallPressure::Hydrostatic).
+    hydrostatic: u32,
+    // 1: the viscosity acts on wall pairs (dissipation.wall_viscosity).
+    wall_viscosity: u32,
+    // 1: the friction walls' share of the bed is summed
+    // (boundary::friction::Contact::basal).
+    basal_share: u32,
+    // 1: the case has friction walls: their push is wanted.
+    friction: u32,
     pad: u32,
     support2: f64,
     inv_w_dx: f64,
@@ -19,6 +29,8 @@ struct Model {
     art_n: f64,
     softening: f64,
     riemann_limiter: f64,
+    riemann_wall_limiter: f64,
+    wall_volume: f64,
     gravity: array<f64, 3>,
 }
 
@@ -42,10 +54,90 @@ struct Model {
 @group(0) @binding(12) var<storage, read_write> start: array<u32>;
 @group(0) @binding(13) var<storage, read_write> sorted: array<u32>;
 // Each particle's rates: drho, grad v (D x D, row-major), dv/dt, and the
-// number of soil neighbours (gpu::rates::STRIDE values).
+// number of soil neighbours (gpu::rates::stride values).
 @group(0) @binding(14) var<storage, read_write> rate: array<f64>;
+// The wall particles (boundary::Walls) and their cell list over the same
+// box.
+@group(0) @binding(15) var<storage, read_write> wall_grid: Grid;
+@group(0) @binding(16) var<storage, read_write> wall_x: array<f64>;
+@group(0) @binding(17) var<storage, read_write> wall_normal: array<f64>;
+// 0 no slip, 1 free slip, 2 friction (boundary::WallCondition).
+@group(0) @binding(18) var<storage, read_write> wall_condition: array<u32>;
+@group(0) @binding(19) var<storage, read_write> wall_start: array<u32>;
+@group(0) @binding(20) var<storage, read_write> wall_sorted: array<u32>;
+// What the friction walls do to each particle: the push N n and the basal
+// share (boundary::friction::Contact), D + 1 values.
+@group(0) @binding(21) var<storage, read_write> contact: array<f64>;
 
 const STRIDE: u32 = 2u + D * D + D;
+const NO_SLIP: u32 = 0u;
+const FRICTION: u32 = 2u;
+
+// The block of cells within REACH of cell coordinates c, clipped to the
+// occupied block of `g` (empty where lo > hi on an axis).
+struct Block {
+    lo: array<u32, 3>,
+    hi: array<u32, 3>,
+    empty: bool,
+}
+
+fn block_around(i: u32, g: Grid) -> Block {
+    var b: Block;
+    b.empty = false;
+    for (var a = 0u; a < D; a++) {
+        let c = coord[i * D + a];
+        b.lo[a] = max(c, g.first[a] + 2u) - 2u;
+        b.hi[a] = min(c + 2u, g.first[a] + g.extent[a] - 1u);
+        b.empty = b.empty || b.lo[a] > b.hi[a];
+    }
+    return b;
+}
+
+// The linear index of cell coordinates `cell` in the occupied block of `g`.
+fn linear(cell: array<u32, 3>, g: Grid) -> u32 {
+    var index = 0u;
+    for (var a = i32(D) - 1; a >= 0; a--) {
+        index = index * g.extent[a] + (cell[a] - g.first[a]);
+    }
+    return index;
+}
+
+// The cell after `cell` in block b, axis 0 fastest; false past the last.
+fn next_cell(cell: ptr<function, array<u32, 3>>, b: Block) -> bool {
+    for (var a = 0u; a < D; a++) {
+        (*cell)[a]++;
+        if (*cell)[a] <= b.hi[a] {
+            return true;
+        }
+        (*cell)[a] = b.lo[a];
+    }
+    return false;
+}
+
+// (a b) c of D x D matrices, row-major.
+fn triple(a: array<f64, 9>, b: array<f64, 9>, c: array<f64, 9>) -> array<f64, 9> {
+    var ab: array<f64, 9>;
+    var abc: array<f64, 9>;
+    for (var r = 0u; r < D; r++) {
+        for (var k = 0u; k < D; k++) {
+            var s = a[r * D] * b[k];
+            for (var m = 1u; m < D; m++) {
+                s = s + a[r * D + m] * b[m * D + k];
+            }
+            ab[r * D + k] = s;
+        }
+    }
+    for (var r = 0u; r < D; r++) {
+        for (var k = 0u; k < D; k++) {
+            var s = ab[r * D] * c[k];
+            for (var m = 1u; m < D; m++) {
+                s = s + ab[r * D + m] * c[m * D + k];
+            }
+            abc[r * D + k] = s;
+        }
+    }
+    return abc;
+}
 
 // Component of space::Sym3 holding entry (r, c).
 fn sym_index(r: u32, c: u32) -> u32 {
@@ -164,7 +256,8 @@ fn artificial(@builtin(global_invocation_id) id: vec3<u32>) {
     has_art[i] = select(0u, 1u, any);
 }
 
-// Particle i's sums over its soil neighbours j (0 < r_ij < 2h):
+// Particle i's sums over its soil neighbours j (0 < r_ij < 2h), then over
+// the images of its wall neighbours (physics::Model::rates):
 // drho_i/dt = sum_j m_j v_ij . grad_i W_ij,
 // L_i = -sum_j V_j v_ij (x) grad_i W_ij,
 // dv_i/dt = sum_j m_j f_ij + g, f_ij = [(sigma_i + sigma_j)/(rho_i rho_j)
@@ -175,33 +268,35 @@ fn sums(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let i = sorted[id.x];
-    var lo: array<u32, 3>;
-    var hi: array<u32, 3>;
-    var cell: array<u32, 3>;
-    for (var a = 0u; a < D; a++) {
-        let c = coord[i * D + a];
-        lo[a] = max(c, grid.first[a] + 2u) - 2u;
-        hi[a] = min(c + 2u, grid.first[a] + grid.extent[a] - 1u);
-        cell[a] = lo[a];
-    }
     let mi = material[i];
     let rho_i = rho[i];
     let art_i = has_art[i] != 0u;
+    var xi: array<f64, 3>;
+    var vi: array<f64, 3>;
+    var si: array<f64, 9>;
+    var ri: array<f64, 9>;
+    for (var a = 0u; a < D; a++) {
+        xi[a] = x[i * D + a];
+        vi[a] = v[i * D + a];
+        for (var c = 0u; c < D; c++) {
+            si[a * D + c] = stress(i, a, c);
+            ri[a * D + c] = art[i * D * D + a * D + c];
+        }
+    }
     var drho: f64 = 0.0;
     var grad_v: array<f64, 9>;
     var acc: array<f64, 3>;
     var neighbours = 0u;
+    let b = block_around(i, grid);
+    var cell = b.lo;
     loop {
-        var linear = 0u;
-        for (var a = i32(D) - 1; a >= 0; a--) {
-            linear = linear * grid.extent[a] + (cell[a] - grid.first[a]);
-        }
-        for (var k = start[linear]; k < start[linear + 1u]; k++) {
+        let l = linear(cell, grid);
+        for (var k = start[l]; k < start[l + 1u]; k++) {
             let j = sorted[k];
             var xij: array<f64, 3>;
             var r2: f64 = 0.0;
             for (var a = 0u; a < D; a++) {
-                xij[a] = x[i * D + a] - x[j * D + a];
+                xij[a] = xi[a] - x[j * D + a];
                 r2 = r2 + xij[a] * xij[a];
             }
             if !(r2 < model.support2 && r2 > 0.0) {
@@ -214,7 +309,7 @@ fn sums(@builtin(global_invocation_id) id: vec3<u32>) {
             var vx: f64 = 0.0;
             for (var a = 0u; a < D; a++) {
                 grad[a] = xij[a] * (dw / r);
-                vij[a] = v[i * D + a] - v[j * D + a];
+                vij[a] = vi[a] - v[j * D + a];
                 vx = vx + vij[a] * xij[a];
             }
             let rho_j = rho[j];
@@ -239,15 +334,15 @@ fn sums(@builtin(global_invocation_id) id: vec3<u32>) {
             let m_j = rho_j * volume_j;
             var dot: f64 = 0.0;
             for (var a = 0u; a < D; a++) {
-                var f = (stress(i, a, 0u) + stress(j, a, 0u)) * grad[0];
+                var f = (si[a * D] + stress(j, a, 0u)) * grad[0];
                 for (var c = 1u; c < D; c++) {
-                    f = f + (stress(i, a, c) + stress(j, a, c)) * grad[c];
+                    f = f + (si[a * D + c] + stress(j, a, c)) * grad[c];
                 }
                 f = f * inv_rho2 - grad[a] * pi;
                 if art_pair {
                     var s: f64 = 0.0;
                     for (var c = 0u; c < D; c++) {
-                        s = s + (art[i * D * D + a * D + c] + art[j * D * D + a * D + c]) * grad[c];
+                        s = s + (ri[a * D + c] + art[j * D * D + a * D + c]) * grad[c];
                     }
                     f = f + s * fw;
                 }
@@ -260,22 +355,174 @@ fn sums(@builtin(global_invocation_id) id: vec3<u32>) {
             drho = drho + m_j * dot;
             neighbours++;
         }
-        // The next cell of the block, axis 0 fastest.
-        var a = 0u;
-        loop {
-            if a == D {
-                break;
-            }
-            cell[a]++;
-            if cell[a] <= hi[a] {
-                break;
-            }
-            cell[a] = lo[a];
-            a++;
-        }
-        if a == D {
+        if !next_cell(&cell, b) {
             break;
         }
+    }
+
+    // The wall images (boundary::images, physics::Model::wall_pair): the
+    // image of i across each wall particle w, its density and material
+    // i's, its volume the walls', its velocity reversed (no slip) or
+    // mirrored by M = I - 2 n n^T with its stress and artificial stress
+    // (free slip, friction).
+    let soil_acc = acc;
+    var friction_normal: array<f64, 3>;
+    var basal: f64 = 0.0;
+    let wb = block_around(i, wall_grid);
+    var wcell = wb.lo;
+    let vw = model.wall_volume;
+    loop {
+        if wb.empty || wall_grid.n == 0u {
+            break;
+        }
+        let l = linear(wcell, wall_grid);
+        for (var k = wall_start[l]; k < wall_start[l + 1u]; k++) {
+            let w = wall_sorted[k];
+            var xij: array<f64, 3>;
+            var r2: f64 = 0.0;
+            var n: array<f64, 3>;
+            for (var a = 0u; a < D; a++) {
+                xij[a] = xi[a] - wall_x[w * D + a];
+                r2 = r2 + xij[a] * xij[a];
+                n[a] = wall_normal[w * D + a];
+            }
+            if !(r2 < model.support2 && r2 > 0.0) {
+                continue;
+            }
+            let condition = wall_condition[w];
+            var vj: array<f64, 3>;
+            var sj = si;
+            var rj = ri;
+            if condition == NO_SLIP {
+                for (var a = 0u; a < D; a++) {
+                    vj[a] = -vi[a];
+                }
+            } else {
+                if condition == FRICTION {
+                    for (var a = 0u; a < D; a++) {
+                        friction_normal[a] = friction_normal[a] + n[a];
+                    }
+                }
+                var m: array<f64, 9>;
+                for (var r = 0u; r < D; r++) {
+                    for (var c = 0u; c < D; c++) {
+                        m[r * D + c] = select(f64(0.0), f64(1.0), r == c) - n[r] * n[c] * 2.0;
+                    }
+                }
+                for (var r = 0u; r < D; r++) {
+                    var s = m[r * D] * vi[0];
+                    for (var c = 1u; c < D; c++) {
+                        s = s + m[r * D + c] * vi[c];
+                    }
+                    vj[r] = s;
+                }
+                let full = triple(m, si, m);
+                for (var r = 0u; r < D; r++) {
+                    for (var c = 0u; c < D; c++) {
+                        sj[r * D + c] = full[min(r, c) * D + max(r, c)];
+                    }
+                }
+                if art_i {
+                    rj = triple(m, ri, m);
+                }
+            }
+            let r = sqrt(r2);
+            let dw = kernel_dw(model.kernel, r);
+            var grad: array<f64, 3>;
+            var vij: array<f64, 3>;
+            var vx: f64 = 0.0;
+            var gx: f64 = 0.0;
+            for (var a = 0u; a < D; a++) {
+                grad[a] = xij[a] * (dw / r);
+                vij[a] = vi[a] - vj[a];
+                vx = vx + vij[a] * xij[a];
+                gx = gx + model.gravity[a] * xij[a];
+            }
+            var p: f64 = 0.0;
+            if model.hydrostatic == 1u {
+                p = rho_i * max(-gx, 0.0);
+            }
+            var pi: f64 = 0.0;
+            if model.wall_viscosity == 1u && (model.constant_viscosity == 1u || vx < 0.0) {
+                let pair = (mi * model.materials + mi) * 2u;
+                pi = pairs[pair] * vx / ((r2 + model.softening) * (rho_i + rho_i));
+            }
+            var fw: f64 = 0.0;
+            if art_i {
+                fw = pow_f64(kernel_w(model.kernel, r) * model.inv_w_dx, model.art_n);
+            }
+            let m_j = rho_i * vw;
+            var dot: f64 = 0.0;
+            for (var a = 0u; a < D; a++) {
+                var f: f64 = 0.0;
+                for (var c = 0u; c < D; c++) {
+                    var s = si[a * D + c] + sj[a * D + c];
+                    if a == c {
+                        s = s - p;
+                    }
+                    f = select(f + s * grad[c], s * grad[c], c == 0u);
+                }
+                f = f / (rho_i * rho_i);
+                if model.wall_viscosity == 1u {
+                    f = f - grad[a] * pi;
+                }
+                if art_i {
+                    var s: f64 = 0.0;
+                    for (var c = 0u; c < D; c++) {
+                        s = s + (ri[a * D + c] + rj[a * D + c]) * grad[c];
+                    }
+                    f = f + s * fw;
+                }
+                acc[a] = acc[a] + f * m_j;
+                dot = dot + vij[a] * grad[a];
+                for (var c = 0u; c < D; c++) {
+                    grad_v[a * D + c] = grad_v[a * D + c] + (-(vij[a] * vw)) * grad[c];
+                }
+            }
+            drho = drho + m_j * dot;
+            var gn: f64 = 0.0;
+            var un: f64 = 0.0;
+            for (var a = 0u; a < D; a++) {
+                gn = gn + grad[a] * n[a];
+                un = un + vi[a] * n[a];
+            }
+            if model.basal_share == 1u && condition == FRICTION {
+                basal = basal - 2.0 * vw * gn;
+            }
+            // The wall's pressure jump along n (boundary::wall_jump).
+            let u = 2.0 * un;
+            if model.riemann == 2u || (model.riemann == 1u && u > 0.0) {
+                let cs = pairs[(mi * model.materials + mi) * 2u + 1u];
+                let pj = -rho_i * cs * u * min(model.riemann_wall_limiter * abs(u) / cs, 1.0);
+                for (var a = 0u; a < D; a++) {
+                    acc[a] = acc[a] + n[a] * (-vw * pj * dw / rho_i);
+                }
+            }
+        }
+        if !next_cell(&wcell, wb) {
+            break;
+        }
+    }
+    if model.friction == 1u {
+        // The push N n (boundary::friction::push) and the basal share.
+        var norm2: f64 = 0.0;
+        for (var a = 0u; a < D; a++) {
+            norm2 = norm2 + friction_normal[a] * friction_normal[a];
+        }
+        let norm = sqrt(norm2);
+        var along: f64 = 0.0;
+        var unit: array<f64, 3>;
+        if norm > 0.0 {
+            for (var a = 0u; a < D; a++) {
+                unit[a] = friction_normal[a] / norm;
+                along = along + (acc[a] - soil_acc[a]) * unit[a];
+            }
+        }
+        let out = i * (D + 1u);
+        for (var a = 0u; a < D; a++) {
+            contact[out + a] = unit[a] * max(along, 0.0);
+        }
+        contact[out + D] = basal;
     }
     let out = i * STRIDE;
     rate[out] = drho;
