@@ -130,13 +130,12 @@ fn cpu_rates<const D: usize>(
     )
 }
 
+/// A named field of a per-particle record, as numbers.
+type Field<T> = (&'static str, fn(&T) -> Vec<Real>);
+
 /// The largest difference between `got` and `expected` relative to the
 /// largest magnitude of `expected`, in each of `fields`.
-fn worst<T>(
-    got: &[T],
-    expected: &[T],
-    fields: &[(&str, fn(&T) -> Vec<Real>)],
-) -> Vec<(String, Real)> {
+fn worst<T>(got: &[T], expected: &[T], fields: &[Field<T>]) -> Vec<(String, Real)> {
     fields
         .iter()
         .map(|(name, field)| {
