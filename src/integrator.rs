@@ -290,7 +290,7 @@ impl<const D: usize> Integrator<D> {
             let periodic = self.params.period.is_some();
             contact::tank(&mut self.next, tank, periodic, dx, r_u);
         }
-        self.check(sim)?;
+        check(&self.next, sim)?;
         std::mem::swap(&mut sim.soil.state, &mut self.next);
         sim.time = lands_on.unwrap_or(sim.time + dt);
         sim.steps += 1;
@@ -349,54 +349,6 @@ impl<const D: usize> Integrator<D> {
         sim.soil.retain(&keep);
     }
 
-    /// Every soil particle of the state computed finite and inside the box.
-    fn check(&self, sim: &Simulation<D>) -> Result<(), Diverged> {
-        let s = &self.next;
-        let bad = (0..s.len()).into_par_iter().find_first(|&i| {
-            let finite = s.x[i].iter().chain(s.v[i].iter()).all(|c| c.is_finite())
-                && s.rho[i].is_finite()
-                && s.sigma[i].iter().all(|c| c.is_finite());
-            let inside = (0..D).all(|a| s.x[i][a] >= sim.lo[a] && s.x[i][a] <= sim.hi[a]);
-            !(finite && inside) || s.rho[i] <= 0.0
-        });
-        let Some(i) = bad else { return Ok(()) };
-        let left = s.x[i].iter().all(|c| c.is_finite()) && s.rho[i] > 0.0;
-        let (what, advice) = if left && sim.site.is_some() {
-            (
-                "left the terrain's box",
-                "it went off the edge of the terrain (give a larger DEM or profile) or \
-                 through it (more boundary.layers, a finer resolution.dx, or a lower time.cfl)",
-            )
-        } else if left {
-            (
-                "left the domain",
-                "it went through or over a wall: check domain.length, domain.height \
-                 and material.youngs_modulus, or lower time.cfl",
-            )
-        } else if sim.steps == 0 {
-            (
-                "has a non-finite or non-positive state",
-                "in the first step, from the case's values: check its initial_stress and \
-                 material keys (a value that is finite but absurd)",
-            )
-        } else {
-            (
-                "has a non-finite or non-positive state",
-                "lower time.cfl or raise numerics.artificial_stress.epsilon",
-            )
-        };
-        Err(Diverged(format!(
-            "soil particle {id} {what} during step {} at t = {:.6} s \
-             (x = {:?}, v = {:?}, rho = {}); {advice}",
-            sim.steps + 1,
-            sim.time,
-            s.x[i].as_slice(),
-            s.v[i].as_slice(),
-            s.rho[i],
-            id = sim.soil.id[i]
-        )))
-    }
-
     /// Mean number of neighbours (soil and boundary) within the kernel
     /// support of a soil particle of `sim`.
     pub fn mean_neighbours(&mut self, sim: &Simulation<D>) -> Real {
@@ -414,6 +366,54 @@ impl<const D: usize> Integrator<D> {
         }
         count as Real / sim.soil.len().max(1) as Real
     }
+}
+
+/// Every soil particle of the state `s` computed for `sim`'s next step finite
+/// and inside the box; else the diagnosis of the first that is not.
+pub(crate) fn check<const D: usize>(s: &State<D>, sim: &Simulation<D>) -> Result<(), Diverged> {
+    let bad = (0..s.len()).into_par_iter().find_first(|&i| {
+        let finite = s.x[i].iter().chain(s.v[i].iter()).all(|c| c.is_finite())
+            && s.rho[i].is_finite()
+            && s.sigma[i].iter().all(|c| c.is_finite());
+        let inside = (0..D).all(|a| s.x[i][a] >= sim.lo[a] && s.x[i][a] <= sim.hi[a]);
+        !(finite && inside) || s.rho[i] <= 0.0
+    });
+    let Some(i) = bad else { return Ok(()) };
+    let left = s.x[i].iter().all(|c| c.is_finite()) && s.rho[i] > 0.0;
+    let (what, advice) = if left && sim.site.is_some() {
+        (
+            "left the terrain's box",
+            "it went off the edge of the terrain (give a larger DEM or profile) or \
+             through it (more boundary.layers, a finer resolution.dx, or a lower time.cfl)",
+        )
+    } else if left {
+        (
+            "left the domain",
+            "it went through or over a wall: check domain.length, domain.height \
+             and material.youngs_modulus, or lower time.cfl",
+        )
+    } else if sim.steps == 0 {
+        (
+            "has a non-finite or non-positive state",
+            "in the first step, from the case's values: check its initial_stress and \
+             material keys (a value that is finite but absurd)",
+        )
+    } else {
+        (
+            "has a non-finite or non-positive state",
+            "lower time.cfl or raise numerics.artificial_stress.epsilon",
+        )
+    };
+    Err(Diverged(format!(
+        "soil particle {id} {what} during step {} at t = {:.6} s \
+         (x = {:?}, v = {:?}, rho = {}); {advice}",
+        sim.steps + 1,
+        sim.time,
+        s.x[i].as_slice(),
+        s.v[i].as_slice(),
+        s.rho[i],
+        id = sim.soil.id[i]
+    )))
 }
 
 #[derive(Clone, Copy, PartialEq)]

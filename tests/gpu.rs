@@ -3,12 +3,14 @@
 //! .ci/run installs. A machine with neither fails these tests with the line
 //! that says how to get one.
 
+use talus::boundary::FrictionLaw;
 use talus::boundary::friction::Contact;
 use talus::boundary::{WallCondition, Walls};
 use talus::case::Case;
 use talus::gpu::Gpu;
 use talus::gpu::cells::DeviceCells;
 use talus::gpu::rates::DeviceRates;
+use talus::gpu::step::DeviceIntegrator;
 use talus::integrator::{Integrator, Parameters};
 use talus::neighbours::CellList;
 use talus::physics::{Buffers, Neighbourhood, Rate};
@@ -269,4 +271,128 @@ fn the_devices_pair_sums_are_the_cpus() {
         *c = WallCondition::FreeSlip;
     }
     check_rates(&gpu, &sim, false, "3D, free-slip walls");
+}
+
+/// Runs `case` for `steps` steps on the CPU and on the device, the soil
+/// started at velocity `kick` along x, and returns the largest difference
+/// of every particle's state between the two, relative to each field's
+/// largest value, by field.
+fn parity_after<const D: usize>(
+    gpu: &Gpu,
+    case: &Case,
+    steps: usize,
+    kick: Real,
+) -> Vec<(String, Real)> {
+    let start = || {
+        let mut sim = Simulation::<D>::new(case.clone(), Scene::build(case).unwrap());
+        for v in &mut sim.soil.state.v {
+            v[0] = kick;
+        }
+        sim
+    };
+    let (mut cpu, mut device) = (start(), start());
+    let mut integrator = Integrator::new(&cpu);
+    let mut on_device = DeviceIntegrator::new(gpu, &device).unwrap();
+    for _ in 0..steps {
+        integrator.step(&mut cpu).unwrap();
+        on_device
+            .step_until(gpu, &mut device, case.time.end)
+            .unwrap();
+    }
+    on_device.download(gpu, &mut device);
+    assert_eq!(cpu.steps, device.steps);
+    assert!(
+        (cpu.time - device.time).abs() <= 1e-12 * cpu.time,
+        "the clocks: {} against {}",
+        cpu.time,
+        device.time
+    );
+    // The CPU reorders its particles by cell: match them by id.
+    let mut by_id = vec![0; cpu.soil.len()];
+    for (k, &id) in cpu.soil.id.iter().enumerate() {
+        by_id[id as usize] = k;
+    }
+    let (c, g) = (&cpu.soil, &device.soil);
+    let pick = |k: usize| by_id[device.soil.id[k] as usize];
+    type Of<const D: usize> = fn(&talus::particles::State<D>, usize) -> Vec<Real>;
+    let fields: [(&str, Of<D>); 6] = [
+        ("x", |s, i| s.x[i].iter().copied().collect()),
+        ("v", |s, i| s.v[i].iter().copied().collect()),
+        ("rho", |s, i| vec![s.rho[i]]),
+        ("sigma", |s, i| s.sigma[i].0.to_vec()),
+        ("adps", |s, i| vec![s.adps[i]]),
+        ("load", |s, i| s.load.get(i).map_or(vec![], |l| vec![*l])),
+    ];
+    fields
+        .iter()
+        .map(|(name, field)| {
+            let scale = (0..c.len())
+                .flat_map(|i| field(c, i))
+                .map(Real::abs)
+                .fold(0.0, Real::max);
+            let worst = (0..g.len())
+                .flat_map(|k| {
+                    let (e, d) = (field(c, pick(k)), field(g, k));
+                    e.into_iter()
+                        .zip(d)
+                        .map(|(e, d)| (e - d).abs() / scale.max(Real::MIN_POSITIVE))
+                })
+                .fold(0.0, Real::max);
+            (name.to_string(), worst)
+        })
+        .collect()
+}
+
+/// Asserts that after 100 steps every particle's state on the device is
+/// the CPU's within 1e-9 of each field's largest value, the soil started
+/// sliding along the floor at 1 m/s (so that the basal law acts).
+fn check_hundred_steps<const D: usize>(gpu: &Gpu, case: &Case, what: &str) {
+    for (name, worst) in parity_after::<D>(gpu, case, 100, 1.0) {
+        assert!(
+            worst <= 1e-9,
+            "{what}, 100 steps: {name} differs by {worst:.2e}"
+        );
+    }
+}
+
+/// The Bui column with a cohesion of 100 kPa: it stands and sways
+/// elastically, nowhere near the yield surface. In a collapse the
+/// particles of the free surface, at nearly zero stress, cross the yield
+/// condition by the round-off of their sums: the CPU alone, its initial
+/// positions moved by 2e-16 of themselves, then ends 100 steps 3e-7 of the
+/// box apart (positions) and 3 % of the largest plastic strain apart; the
+/// device's different order of summation does the same. An elastic column
+/// has no such branch, and its states agree to round-off.
+fn elastic_bui(overrides: &[&str]) -> Case {
+    let mut all = vec!["material.cohesion=1e5"];
+    all.extend(overrides);
+    bui_with(&[], &all)
+}
+
+#[test]
+fn a_hundred_steps_on_the_device_are_the_cpus_with_every_basal_law() {
+    let gpu = gpu();
+    for law in FrictionLaw::one_of_each() {
+        let mut case = elastic_bui(&[]);
+        case.boundary.friction = Some(law);
+        check_hundred_steps::<2>(&gpu, &case, &format!("{law:?}"));
+    }
+}
+
+#[test]
+fn a_hundred_steps_on_the_device_are_the_cpus_on_every_wall() {
+    let gpu = gpu();
+    let no_slip = bui_with(
+        &["boundary.friction"],
+        &[
+            "material.cohesion=1e5",
+            "boundary.condition=\"no_slip\"",
+            "boundary.wall_pressure=\"hydrostatic\"",
+            "dissipation.wall_viscosity=true",
+        ],
+    );
+    check_hundred_steps::<2>(&gpu, &no_slip, "no-slip walls");
+    let mut block = talus::bench::block3d(400);
+    block.material.cohesion = 1e5;
+    check_hundred_steps::<3>(&gpu, &block, "3D block");
 }

@@ -19,6 +19,7 @@
 
 pub mod cells;
 pub mod rates;
+pub mod step;
 
 use bytemuck::Pod;
 use wgpu::util::DeviceExt;

@@ -15,7 +15,7 @@ use crate::dissipation::{MaterialPairs, RiemannPairs, Viscosity};
 use crate::kernel::KernelKind;
 use crate::particles::{Soil, State};
 use crate::physics::{Model, Rate};
-use crate::space::{Matrix, Vector};
+use crate::space::{Matrix, Sym3, Vector};
 
 /// The kernel as the shaders read it (`Kernel` of `shaders/common.wgsl`).
 #[repr(C)]
@@ -115,7 +115,83 @@ struct DeviceWalls<const D: usize> {
     condition: wgpu::Buffer,
 }
 
-/// The pair sums' passes, the cell lists they search, and their buffers.
+/// The soil's state on the device (`particles::State`), a buffer per
+/// field, vectors as D values each and the stress as six (`space::Sym3`).
+pub(crate) struct DeviceState {
+    pub x: wgpu::Buffer,
+    pub v: wgpu::Buffer,
+    pub rho: wgpu::Buffer,
+    pub sigma: wgpu::Buffer,
+    pub adps: wgpu::Buffer,
+    pub load: wgpu::Buffer,
+}
+
+impl DeviceState {
+    /// `state` on the device (a load of zeros where it has none yet).
+    pub fn upload<const D: usize>(gpu: &Gpu, state: &State<D>) -> Self {
+        let n = state.x.len();
+        let sigma: Vec<f64> = state.sigma.iter().flat_map(|s| s.0).collect();
+        let load = if state.load.len() == n {
+            state.load.clone()
+        } else {
+            vec![0.0; n]
+        };
+        Self {
+            x: gpu.buffer("x", &flat(&state.x)),
+            v: gpu.buffer("v", &flat(&state.v)),
+            rho: gpu.buffer("rho", &state.rho),
+            sigma: gpu.buffer("sigma", &sigma),
+            adps: gpu.buffer("adps", &state.adps),
+            load: gpu.buffer("load", &load),
+        }
+    }
+
+    /// The state of `n` particles read back, with the load where `load`.
+    pub fn download<const D: usize>(&self, gpu: &Gpu, n: usize, load: bool) -> State<D> {
+        let vectors = |b: &wgpu::Buffer| -> Vec<Vector<D>> {
+            let values: Vec<f64> = gpu.read(b, n * D);
+            values
+                .chunks_exact(D)
+                .map(Vector::<D>::from_column_slice)
+                .collect()
+        };
+        let sigma: Vec<f64> = gpu.read(&self.sigma, n * 6);
+        State {
+            x: vectors(&self.x),
+            v: vectors(&self.v),
+            rho: gpu.read(&self.rho, n),
+            sigma: sigma
+                .chunks_exact(6)
+                .map(|s| Sym3(s.try_into().expect("six components")))
+                .collect(),
+            adps: gpu.read(&self.adps, n),
+            load: if load {
+                gpu.read(&self.load, n)
+            } else {
+                Vec::new()
+            },
+        }
+    }
+}
+
+/// What a step does not change of the soil on the device.
+pub(crate) struct DeviceSoil {
+    pub mass: wgpu::Buffer,
+    pub material: wgpu::Buffer,
+}
+
+impl DeviceSoil {
+    pub fn upload<const D: usize>(gpu: &Gpu, soil: &Soil<D>) -> Self {
+        let material: Vec<u32> = soil.material.iter().map(|&m| m as u32).collect();
+        Self {
+            mass: gpu.buffer("mass", &soil.mass),
+            material: gpu.buffer("material", &material),
+        }
+    }
+}
+
+/// The pair sums' passes, the cell lists they search, and their buffers:
+/// each particle's artificial stress, rates and contact, by particle index.
 pub struct DeviceRates<const D: usize> {
     passes: Passes,
     pub cells: DeviceCells<D>,
@@ -124,6 +200,12 @@ pub struct DeviceRates<const D: usize> {
     friction: bool,
     constants: wgpu::Buffer,
     pairs: wgpu::Buffer,
+    art: wgpu::Buffer,
+    has_art: wgpu::Buffer,
+    pub(crate) rate: wgpu::Buffer,
+    pub(crate) contact: wgpu::Buffer,
+    /// The particles the buffers have room for.
+    room: usize,
 }
 
 impl<const D: usize> DeviceRates<D> {
@@ -138,15 +220,9 @@ impl<const D: usize> DeviceRates<D> {
         friction: bool,
     ) -> Result<Self, String> {
         if model.materials.iter().any(|m| m.mu_i.is_some()) {
-            return Err("the device's pair sums do not have the mu(I) rheology yet".into());
+            return Err("the mu(I) rheology".into());
         }
-        let mut pairs = MaterialPairs::default();
-        pairs.fill::<D>(model.materials, model.viscosity, model.kernel.h());
-        let table: Vec<f64> = pairs
-            .table()
-            .iter()
-            .flat_map(|p| [p.viscosity, p.sound_speed])
-            .collect();
+        let pairs = MaterialPairs::of::<D>(model);
         let src = source::<D>(include_str!("shaders/rates.wgsl"));
         let support = model.kernel.support();
         let condition: Vec<u32> = walls
@@ -173,51 +249,57 @@ impl<const D: usize> DeviceRates<D> {
             },
             friction,
             constants: gpu.buffer("constants", &[constants]),
-            pairs: gpu.buffer("pairs", &table),
+            pairs: gpu.buffer("pairs", &pair_table(&pairs)),
+            art: gpu.empty::<f64>("art", 0),
+            has_art: gpu.empty::<u32>("has art", 0),
+            rate: gpu.empty::<f64>("rate", 0),
+            contact: gpu.empty::<f64>("contact", 0),
+            room: 0,
         })
     }
 
-    /// Every soil particle's rates at `state` (`physics::Model::rates`),
-    /// and with friction walls what they do to each, by particle index.
-    pub fn rates(
-        &mut self,
-        gpu: &Gpu,
-        soil: &Soil<D>,
-        state: &State<D>,
-    ) -> (Vec<Rate<D>>, Vec<Contact<D>>) {
-        let n = state.x.len();
-        let sigma: Vec<f64> = state.sigma.iter().flat_map(|s| s.0).collect();
-        let material: Vec<u32> = soil.material.iter().map(|&m| m as u32).collect();
-        let x = gpu.buffer("x", &flat(&state.x));
-        let rate = gpu.empty::<f64>("rate", n * stride(D));
-        let contact = gpu.empty::<f64>("contact", n * (D + 1));
-        self.cells.build(gpu, &x, n);
+    /// The materials' pair constants again (a stage has changed a material).
+    pub(crate) fn set_materials(&self, gpu: &Gpu, model: &Model<'_, D>) {
+        gpu.write(&self.pairs, &pair_table(&MaterialPairs::of::<D>(model)));
+    }
+
+    /// Evaluates the rates (and contacts) of the `n` particles of `soil` at
+    /// `state`, both on the device.
+    pub(crate) fn evaluate(&mut self, gpu: &Gpu, soil: &DeviceSoil, state: &DeviceState, n: usize) {
+        if n > self.room {
+            self.room = n;
+            self.art = gpu.empty::<f64>("art", n * D * D);
+            self.has_art = gpu.empty::<u32>("has art", n);
+            self.rate = gpu.empty::<f64>("rate", n * stride(D));
+            self.contact = gpu.empty::<f64>("contact", n * (D + 1));
+        }
+        self.cells.build(gpu, &state.x, n);
         let (c, w) = (&self.cells, &self.walls);
         let group = gpu.bind(
             &self.passes.group,
             &[
                 &self.constants,
                 &c.grid_buffer,
-                &x,
-                &gpu.buffer("v", &flat(&state.v)),
-                &gpu.buffer("rho", &state.rho),
-                &gpu.buffer("mass", &soil.mass),
-                &gpu.buffer("sigma", &sigma),
-                &gpu.buffer("material", &material),
+                &state.x,
+                &state.v,
+                &state.rho,
+                &soil.mass,
+                &state.sigma,
+                &soil.material,
                 &self.pairs,
-                &gpu.empty::<f64>("art", n * D * D),
-                &gpu.empty::<u32>("has art", n),
+                &self.art,
+                &self.has_art,
                 &c.coord,
                 &c.start,
                 &c.sorted,
-                &rate,
+                &self.rate,
                 &w.cells.grid_buffer,
                 &w.x,
                 &w.normal,
                 &w.condition,
                 &w.cells.start,
                 &w.cells.sorted,
-                &contact,
+                &self.contact,
             ],
         );
         let mut encoder = gpu.encoder();
@@ -225,7 +307,12 @@ impl<const D: usize> DeviceRates<D> {
             Gpu::dispatch(&mut encoder, pipeline, &group, n as u32);
         }
         gpu.submit(encoder);
-        let values: Vec<f64> = gpu.read(&rate, n * stride(D));
+    }
+
+    /// The rates and, with friction walls, the contacts of the last
+    /// evaluation of `n` particles, read back by particle index.
+    pub(crate) fn read(&self, gpu: &Gpu, n: usize) -> (Vec<Rate<D>>, Vec<Contact<D>>) {
+        let values: Vec<f64> = gpu.read(&self.rate, n * stride(D));
         let rates = values
             .chunks_exact(stride(D))
             .map(|r| Rate {
@@ -236,7 +323,7 @@ impl<const D: usize> DeviceRates<D> {
             })
             .collect();
         let contacts = if self.friction {
-            let values: Vec<f64> = gpu.read(&contact, n * (D + 1));
+            let values: Vec<f64> = gpu.read(&self.contact, n * (D + 1));
             values
                 .chunks_exact(D + 1)
                 .map(|c| Contact {
@@ -249,9 +336,33 @@ impl<const D: usize> DeviceRates<D> {
         };
         (rates, contacts)
     }
+
+    /// Every soil particle's rates at `state` (`physics::Model::rates`),
+    /// and with friction walls what they do to each, by particle index.
+    pub fn rates(
+        &mut self,
+        gpu: &Gpu,
+        soil: &Soil<D>,
+        state: &State<D>,
+    ) -> (Vec<Rate<D>>, Vec<Contact<D>>) {
+        let n = state.x.len();
+        let device = DeviceState::upload(gpu, state);
+        self.evaluate(gpu, &DeviceSoil::upload(gpu, soil), &device, n);
+        self.read(gpu, n)
+    }
+}
+
+/// The pair constants as the shaders read them: the viscosity constant and
+/// the sound speed of each pair of materials.
+fn pair_table(pairs: &MaterialPairs) -> Vec<f64> {
+    pairs
+        .table()
+        .iter()
+        .flat_map(|p| [p.viscosity, p.sound_speed])
+        .collect()
 }
 
 /// Vectors as the shaders read them: D values each, one after the other.
-fn flat<const D: usize>(v: &[Vector<D>]) -> Vec<f64> {
+pub(crate) fn flat<const D: usize>(v: &[Vector<D>]) -> Vec<f64> {
     v.iter().flat_map(|x| x.iter().copied()).collect()
 }

@@ -1,0 +1,517 @@
+// The time step on the device (gpu::step): the stable time step's
+// reduction, the midpoint scheme's two sub-steps with the Drucker-Prager
+// stress update and basal friction (integrator::advance), the tank's
+// contact (boundary::contact::tank) and the check of the new state
+// (integrator::Integrator::check). State A is the step's start y_n, state
+// B the half step, then the next step.
+
+// The step's constants (gpu::step::Constants).
+struct Step {
+    n: u32,
+    // The basal law: 0 none, 1 Coulomb, 2 Lucas 2014, 3 Wang 2017, 4 Voellmy.
+    law: u32,
+    // 1: the case has friction walls (contacts and loads).
+    contacts: u32,
+    relax_isolated: u32,
+    // 1: a tank's contact.
+    tank: u32,
+    // How each pair of tank walls catches a particle: 0 slip, 1 the law, 2 stick.
+    catch0: u32,
+    catch1: u32,
+    catch2: u32,
+    pad0: u32,
+    pad1: u32,
+    // The step dt, and exp(-dt'/T) of each sub-step dt' (half, full).
+    dt: f64,
+    keep_half: f64,
+    keep_full: f64,
+    h: f64,
+    min_density_ratio: f64,
+    // The law's parameters (gpu::step::law) and its pore pressure ratio.
+    law_params: array<f64, 4>,
+    pore_pressure_ratio: f64,
+    // The bed's share on the lattice (0: no stresses on the bed).
+    bed_share: f64,
+    interior: array<f64, 3>,
+    dx: f64,
+    cfl: f64,
+    force_factor: f64,
+    // 0.125 h^2 / nu_max, or infinity.
+    viscous_dt: f64,
+    lo: array<f64, 3>,
+    hi: array<f64, 3>,
+}
+
+@group(0) @binding(0) var<storage, read_write> step: Step;
+// Per material (material::DruckerPrager): density, bulk, shear, alpha_phi,
+// alpha_psi, k_c, sound speed, 0.
+@group(0) @binding(1) var<storage, read_write> materials: array<f64>;
+@group(0) @binding(2) var<storage, read_write> material: array<u32>;
+// The rates (gpu::rates) and the contacts of the last evaluation.
+@group(0) @binding(3) var<storage, read_write> rate: array<f64>;
+@group(0) @binding(4) var<storage, read_write> contact: array<f64>;
+@group(0) @binding(5) var<storage, read_write> x_a: array<f64>;
+@group(0) @binding(6) var<storage, read_write> v_a: array<f64>;
+@group(0) @binding(7) var<storage, read_write> rho_a: array<f64>;
+@group(0) @binding(8) var<storage, read_write> sigma_a: array<f64>;
+@group(0) @binding(9) var<storage, read_write> adps_a: array<f64>;
+@group(0) @binding(10) var<storage, read_write> load_a: array<f64>;
+@group(0) @binding(11) var<storage, read_write> x_b: array<f64>;
+@group(0) @binding(12) var<storage, read_write> v_b: array<f64>;
+@group(0) @binding(13) var<storage, read_write> rho_b: array<f64>;
+@group(0) @binding(14) var<storage, read_write> sigma_b: array<f64>;
+@group(0) @binding(15) var<storage, read_write> adps_b: array<f64>;
+@group(0) @binding(16) var<storage, read_write> load_b: array<f64>;
+// Each particle's time step, then each workgroup's least; the step's.
+@group(0) @binding(17) var<storage, read_write> dt_part: array<f64>;
+@group(0) @binding(18) var<storage, read_write> dt_min: array<f64>;
+// The first particle whose new state is bad (u32 max: none).
+@group(0) @binding(19) var<storage, read_write> bad: atomic<u32>;
+
+const STRIDE: u32 = 2u + D * D + D;
+const MATERIAL: u32 = 8u;
+
+fn norm(v: array<f64, 3>) -> f64 {
+    var s: f64 = 0.0;
+    for (var a = 0u; a < D; a++) {
+        s = s + v[a] * v[a];
+    }
+    return sqrt(s);
+}
+
+fn acc_of(i: u32) -> array<f64, 3> {
+    var acc: array<f64, 3>;
+    for (var a = 0u; a < D; a++) {
+        acc[a] = rate[i * STRIDE + 1u + D * D + a];
+    }
+    return acc;
+}
+
+// dt_i = min(C h/(c_s + |v_i|), C_f sqrt(h/|a_i|)) (Integrator::stable_dt).
+@compute @workgroup_size(WORKGROUP)
+fn time_step(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if i >= step.n {
+        return;
+    }
+    let c = materials[material[i] * MATERIAL + 6u];
+    var v: array<f64, 3>;
+    for (var a = 0u; a < D; a++) {
+        v[a] = v_a[i * D + a];
+    }
+    let by_speed = step.cfl * step.h / (c + norm(v));
+    let acc = norm(acc_of(i));
+    var dt = by_speed;
+    if acc > 0.0 {
+        dt = min(dt, step.force_factor * sqrt(step.h / acc));
+    }
+    dt_part[i] = dt;
+}
+
+var<workgroup> least: array<f64, WORKGROUP>;
+
+// Each workgroup's least time step.
+@compute @workgroup_size(WORKGROUP)
+fn reduce_time_step(
+    @builtin(global_invocation_id) id: vec3<u32>,
+    @builtin(local_invocation_id) local: vec3<u32>,
+    @builtin(workgroup_id) group: vec3<u32>,
+) {
+    var dt = step.viscous_dt;
+    if id.x < step.n {
+        dt = dt_part[id.x];
+    }
+    least[local.x] = dt;
+    workgroupBarrier();
+    for (var half = WORKGROUP / 2u; half > 0u; half = half / 2u) {
+        if local.x < half {
+            least[local.x] = min(least[local.x], least[local.x + half]);
+        }
+        workgroupBarrier();
+    }
+    if local.x == 0u {
+        dt_min[1u + group.x] = least[0];
+    }
+}
+
+// The step's time step, into dt_min[0].
+@compute @workgroup_size(1)
+fn final_time_step() {
+    let groups = (step.n + WORKGROUP - 1u) / WORKGROUP;
+    var dt = step.viscous_dt;
+    for (var g = 0u; g < groups; g++) {
+        dt = min(dt, dt_min[1u + g]);
+    }
+    dt_min[0] = dt;
+}
+
+// The first step's normal loads: the walls' push (Integrator::start_loads).
+@compute @workgroup_size(WORKGROUP)
+fn start_loads(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if i >= step.n {
+        return;
+    }
+    var push: array<f64, 3>;
+    for (var a = 0u; a < D; a++) {
+        push[a] = contact[i * (D + 1u) + a];
+    }
+    load_a[i] = norm(push);
+}
+
+// A symmetric 3x3 tensor from its six components (space::Sym3).
+fn tensor(s: array<f64, 6>) -> mat3x3<f64> {
+    return mat3x3<f64>(
+        vec3<f64>(s[0], s[3], s[4]),
+        vec3<f64>(s[3], s[1], s[5]),
+        vec3<f64>(s[4], s[5], s[2]),
+    );
+}
+
+// m[r][c] of a matrix stored by columns.
+fn at(m: mat3x3<f64>, r: u32, c: u32) -> f64 {
+    return m[c][r];
+}
+
+// (r, c) of the product a b, summed in k order (as nalgebra does).
+fn product(a: mat3x3<f64>, b: mat3x3<f64>) -> mat3x3<f64> {
+    var p: mat3x3<f64>;
+    for (var c = 0u; c < 3u; c++) {
+        for (var r = 0u; r < 3u; r++) {
+            var s = at(a, r, 0u) * at(b, 0u, c);
+            for (var k = 1u; k < 3u; k++) {
+                s = s + at(a, r, k) * at(b, k, c);
+            }
+            p[c][r] = s;
+        }
+    }
+    return p;
+}
+
+fn trace(m: mat3x3<f64>) -> f64 {
+    return m[0][0] + m[1][1] + m[2][2];
+}
+
+// s:t, summed by columns (nalgebra's dot).
+fn ddot(s: mat3x3<f64>, t: mat3x3<f64>) -> f64 {
+    var sum: f64 = 0.0;
+    for (var c = 0u; c < 3u; c++) {
+        for (var r = 0u; r < 3u; r++) {
+            sum = sum + s[c][r] * t[c][r];
+        }
+    }
+    return sum;
+}
+
+fn identity() -> mat3x3<f64> {
+    return mat3x3<f64>(vec3<f64>(1.0, 0.0, 0.0), vec3<f64>(0.0, 1.0, 0.0), vec3<f64>(0.0, 0.0, 1.0));
+}
+
+// The deviator and sqrt(J2) (material::invariants).
+struct Invariants {
+    i1: f64,
+    s: mat3x3<f64>,
+    sqrt_j2: f64,
+}
+
+fn invariants(sigma: mat3x3<f64>) -> Invariants {
+    var inv: Invariants;
+    inv.i1 = trace(sigma);
+    inv.s = sigma - identity() * (inv.i1 / 3.0);
+    inv.sqrt_j2 = sqrt(max(0.5 * ddot(inv.s, inv.s), 0.0));
+    return inv;
+}
+
+// The stress rate and plastic multiplier rate (DruckerPrager::stress_rate):
+// dsigma/dt = omega sigma - sigma omega + 2G e + K tr(eps) I
+//             - lambda_dot (3 alpha_psi K I + G/sqrt(J2) s).
+struct StressRate {
+    rate: mat3x3<f64>,
+    lambda_dot: f64,
+}
+
+fn stress_rate(m: u32, sigma: mat3x3<f64>, l: mat3x3<f64>) -> StressRate {
+    let bulk = materials[m * MATERIAL + 1u];
+    let shear = materials[m * MATERIAL + 2u];
+    let alpha_phi = materials[m * MATERIAL + 3u];
+    let alpha_psi = materials[m * MATERIAL + 4u];
+    let k_c = materials[m * MATERIAL + 5u];
+    let eps = (l + transpose(l)) * 0.5;
+    let omega = (l - transpose(l)) * 0.5;
+    let tr = trace(eps);
+    let e = eps - identity() * (tr / 3.0);
+    var out: StressRate;
+    out.rate = product(omega, sigma) - product(sigma, omega) + e * (2.0 * shear) + identity() * (bulk * tr);
+    let inv = invariants(sigma);
+    let f = inv.sqrt_j2 + alpha_phi * inv.i1 - k_c;
+    let scale = alpha_phi * abs(inv.i1) + k_c;
+    out.lambda_dot = 0.0;
+    if inv.sqrt_j2 > 0.0 && f >= -1e-8 * scale {
+        let g_over = shear / inv.sqrt_j2;
+        let num = 3.0 * alpha_phi * bulk * tr + g_over * ddot(inv.s, eps);
+        let den = 27.0 * alpha_phi * bulk * alpha_psi + shear;
+        out.lambda_dot = max(num / den, 0.0);
+        out.rate = out.rate - (identity() * (3.0 * alpha_psi * bulk) + inv.s * g_over) * out.lambda_dot;
+    }
+    return out;
+}
+
+// The stress returned to the admissible region (DruckerPrager::admissible):
+// tension cracking beyond the apex, then the return to the yield surface.
+fn admissible(m: u32, trial: mat3x3<f64>) -> mat3x3<f64> {
+    let alpha_phi = materials[m * MATERIAL + 3u];
+    let k_c = materials[m * MATERIAL + 5u];
+    var sigma = trial;
+    let i1 = trace(sigma);
+    if alpha_phi > 0.0 && -alpha_phi * i1 + k_c < 0.0 {
+        let target_i1 = k_c / alpha_phi;
+        sigma = sigma - identity() * ((i1 - target_i1) / 3.0);
+    }
+    let inv = invariants(sigma);
+    let limit = -alpha_phi * inv.i1 + k_c;
+    if inv.sqrt_j2 > limit {
+        var r: f64 = 0.0;
+        if inv.sqrt_j2 > 0.0 {
+            r = limit / inv.sqrt_j2;
+        }
+        sigma = inv.s * r + identity() * (inv.i1 / 3.0);
+    }
+    return sigma;
+}
+
+// The law's friction coefficient at sliding speed u, times (1 - r_u)
+// (FrictionLaw::effective_mu).
+fn effective_mu(u: f64) -> f64 {
+    let p = step.law_params;
+    var mu: f64 = 0.0;
+    if step.law == 1u || step.law == 4u {
+        mu = p[0];
+    } else if step.law == 2u {
+        mu = (p[0] - p[1]) / (1.0 + u / p[2]) + p[1];
+    } else if step.law == 3u {
+        mu = 0.13 + 0.6 * exp_f64(-4.72 * max(u, 0.15));
+    } else {
+        // A law the device does not know: the run stops at once (check).
+        let zero: f64 = 0.0;
+        mu = zero / zero;
+    }
+    return (1.0 - step.pore_pressure_ratio) * mu;
+}
+
+// The velocity after friction over dt from a push N n on a particle of
+// density rho with bed share `basal` (FrictionLaw::slide).
+fn slide(v: array<f64, 3>, push: array<f64, 3>, basal: f64, rho: f64, dt: f64) -> array<f64, 3> {
+    let n_push = norm(push);
+    if n_push == 0.0 {
+        return v;
+    }
+    var n: array<f64, 3>;
+    var nv: f64 = 0.0;
+    for (var a = 0u; a < D; a++) {
+        n[a] = push[a] / n_push;
+        nv = nv + n[a] * v[a];
+    }
+    var vt: array<f64, 3>;
+    for (var a = 0u; a < D; a++) {
+        vt[a] = v[a] - n[a] * nv;
+    }
+    let u = norm(vt);
+    if u == 0.0 {
+        return v;
+    }
+    var turbulent: f64 = 0.0;
+    var min_shear: f64 = 0.0;
+    if step.law == 4u {
+        turbulent = 9.81 * u * u / step.law_params[1];
+        min_shear = step.law_params[2];
+    }
+    var stop = effective_mu(u) * n_push;
+    if min_shear > 0.0 {
+        stop = stop + min_shear * basal / rho;
+    }
+    var keep = max(1.0 - stop * dt / u, 0.0);
+    if turbulent > 0.0 {
+        keep = keep / (1.0 + dt * turbulent / u * keep * basal);
+    }
+    var out: array<f64, 3>;
+    for (var a = 0u; a < D; a++) {
+        out[a] = v[a] - vt[a] * (1.0 - keep);
+    }
+    return out;
+}
+
+// One sub-step from state A into state B (integrator::advance): the load
+// relaxed toward the push, the velocity with basal friction, the position,
+// the density with its floor, the stress with the rate evaluated at A
+// (half) or B (full) and returned to the admissible region, the plastic
+// strain.
+fn advance(i: u32, full: bool) {
+    var dt = step.dt;
+    var keep_load = step.keep_full;
+    if !full {
+        dt = 0.5 * dt;
+        keep_load = step.keep_half;
+    }
+    let m = material[i];
+    let r = i * STRIDE;
+    var l = mat3x3<f64>();
+    for (var a = 0u; a < D; a++) {
+        for (var c = 0u; c < D; c++) {
+            l[c][a] = rate[r + 1u + a * D + c];
+        }
+    }
+    var s_from: array<f64, 6>;
+    var s_at: array<f64, 6>;
+    for (var k = 0u; k < 6u; k++) {
+        s_from[k] = sigma_a[i * 6u + k];
+        s_at[k] = select(s_from[k], sigma_b[i * 6u + k], full);
+    }
+    var v_from: array<f64, 3>;
+    var v_new: array<f64, 3>;
+    for (var a = 0u; a < D; a++) {
+        v_from[a] = v_a[i * D + a];
+        v_new[a] = v_from[a] + rate[r + 1u + D * D + a] * dt;
+    }
+    var ds: StressRate;
+    let neighbours = rate[r + 1u + D * D + D];
+    if step.relax_isolated == 1u && neighbours == 0.0 {
+        ds.rate = tensor(s_at) * (-materials[m * MATERIAL + 6u] / step.h);
+        ds.lambda_dot = 0.0;
+    } else {
+        ds = stress_rate(m, tensor(s_at), l);
+    }
+    if step.contacts == 1u {
+        var push: array<f64, 3>;
+        for (var a = 0u; a < D; a++) {
+            push[a] = contact[i * (D + 1u) + a];
+        }
+        let p = norm(push);
+        let load = p + (load_a[i] - p) * keep_load;
+        load_b[i] = load;
+        if step.law != 0u && p > 0.0 {
+            // boundary::friction::loaded: N n with the relaxed load.
+            var loaded: array<f64, 3>;
+            for (var a = 0u; a < D; a++) {
+                loaded[a] = push[a] * (load / p);
+            }
+            let ln = norm(loaded);
+            if ln > 0.0 {
+                var basal: f64 = 0.0;
+                let c = contact[i * (D + 1u) + D];
+                if step.bed_share > 0.0 && c > 0.0 {
+                    basal = c / step.bed_share;
+                }
+                v_new = slide(v_new, loaded, basal, rho_a[i], dt);
+            }
+        }
+    }
+    for (var a = 0u; a < D; a++) {
+        if full {
+            x_b[i * D + a] = x_a[i * D + a] + (v_from[a] + v_new[a]) * (0.5 * dt);
+        } else {
+            x_b[i * D + a] = x_a[i * D + a] + v_from[a] * dt;
+        }
+        v_b[i * D + a] = v_new[a];
+    }
+    let density = materials[m * MATERIAL];
+    rho_b[i] = max(rho_a[i] + rate[r] * dt, step.min_density_ratio * density);
+    var trial: array<f64, 6>;
+    let d = ds.rate;
+    let upper = array<f64, 6>(d[0][0], d[1][1], d[2][2], d[1][0], d[2][0], d[2][1]);
+    for (var k = 0u; k < 6u; k++) {
+        trial[k] = s_from[k] + dt * upper[k];
+    }
+    let sigma = admissible(m, tensor(trial));
+    let out = array<f64, 6>(sigma[0][0], sigma[1][1], sigma[2][2], sigma[1][0], sigma[2][0], sigma[2][1]);
+    for (var k = 0u; k < 6u; k++) {
+        sigma_b[i * 6u + k] = out[k];
+    }
+    if full {
+        adps_b[i] = adps_a[i] + ds.lambda_dot * dt * (1.0 / sqrt(3.0));
+    } else {
+        adps_b[i] = adps_a[i];
+    }
+}
+
+@compute @workgroup_size(WORKGROUP)
+fn half_step(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x < step.n {
+        advance(id.x, false);
+    }
+}
+
+@compute @workgroup_size(WORKGROUP)
+fn full_step(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x < step.n {
+        advance(id.x, true);
+    }
+}
+
+// A particle more than half a spacing through a tank wall put back at that
+// depth and caught by the wall's rule (boundary::contact::tank).
+@compute @workgroup_size(WORKGROUP)
+fn tank_contact(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if i >= step.n || step.tank == 0u {
+        return;
+    }
+    let catches = array<u32, 3>(step.catch0, step.catch1, step.catch2);
+    for (var a = 0u; a < D; a++) {
+        let lo = -0.5 * step.dx;
+        let hi = step.interior[a] + 0.5 * step.dx;
+        var inward: f64 = 0.0;
+        if x_b[i * D + a] < lo {
+            x_b[i * D + a] = lo;
+            inward = 1.0;
+        } else if x_b[i * D + a] > hi && a != D - 1u {
+            x_b[i * D + a] = hi;
+            inward = -1.0;
+        } else {
+            continue;
+        }
+        let vn = v_b[i * D + a] * inward;
+        if vn >= 0.0 {
+            continue;
+        }
+        var v: array<f64, 3>;
+        var n: array<f64, 3>;
+        for (var b = 0u; b < D; b++) {
+            v[b] = v_b[i * D + b];
+        }
+        n[a] = inward;
+        v[a] = v[a] - n[a] * vn;
+        if catches[a] == 1u {
+            var push: array<f64, 3>;
+            push[a] = n[a] * -vn;
+            v = slide(v, push, 0.0, 1.0, 1.0);
+        } else if catches[a] == 2u {
+            v = array<f64, 3>(0.0, 0.0, 0.0);
+        }
+        for (var b = 0u; b < D; b++) {
+            v_b[i * D + b] = v[b];
+        }
+    }
+}
+
+// The first particle of state B that is not finite, not inside the box or
+// of density <= 0 (Integrator::check).
+@compute @workgroup_size(WORKGROUP)
+fn check(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if i >= step.n {
+        return;
+    }
+    var good = rho_b[i] > 0.0 && rho_b[i] < 1.0e300;
+    for (var a = 0u; a < D; a++) {
+        let x = x_b[i * D + a];
+        let v = v_b[i * D + a];
+        // A NaN fails every comparison; an infinity fails the bound.
+        good = good && x >= step.lo[a] && x <= step.hi[a] && abs(v) <= 1.0e300;
+    }
+    for (var k = 0u; k < 6u; k++) {
+        good = good && abs(sigma_b[i * 6u + k]) <= 1.0e300;
+    }
+    if !good {
+        atomicMin(&bad, i);
+    }
+}

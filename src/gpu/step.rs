@@ -1,0 +1,350 @@
+//! The whole time step on the device (`shaders/step.wgsl`), the midpoint
+//! scheme of `integrator` pass for pass: the rates at the step's start
+//! (`rates`), the stable time step (a reduction: its one number comes back
+//! to the host, which lands the clock on stage and output times as the CPU
+//! does), the half step, the rates there, the full step, the tank's contact
+//! and the check of the new state (the first bad particle's index comes
+//! back). The soil stays on the device between steps; `download` brings
+//! it back for frames, series and checkpoints.
+//!
+//! The particles keep the order they were uploaded in (the CPU reorders
+//! its own by cell every few steps for memory locality; the device's
+//! gather reads neighbours through the sorted index instead).
+
+use super::rates::{DeviceRates, DeviceSoil, DeviceState};
+use super::{Gpu, Passes, source};
+use crate::boundary::FrictionLaw;
+use crate::boundary::contact::Catch;
+use crate::integrator::{self, Diverged, Integrator, Parameters};
+use crate::material::DruckerPrager;
+use crate::simulation::Simulation;
+use crate::space::Real;
+
+/// The step's constants as the shader reads them (`Step` of
+/// `shaders/step.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+struct Constants {
+    n: u32,
+    law: u32,
+    contacts: u32,
+    relax_isolated: u32,
+    tank: u32,
+    catch: [u32; 3],
+    pad: [u32; 2],
+    dt: f64,
+    keep_half: f64,
+    keep_full: f64,
+    h: f64,
+    min_density_ratio: f64,
+    law_params: [f64; 4],
+    pore_pressure_ratio: f64,
+    bed_share: f64,
+    interior: [f64; 3],
+    dx: f64,
+    cfl: f64,
+    force_factor: f64,
+    viscous_dt: f64,
+    lo: [f64; 3],
+    hi: [f64; 3],
+}
+
+/// A basal law as the shader reads it: its code and parameters
+/// (`effective_mu` and `slide` of `shaders/step.wgsl`). Every law must have
+/// its arm here: a new law does not compile until the device has it.
+fn law_code(law: Option<FrictionLaw>) -> (u32, [f64; 4]) {
+    match law {
+        None => (0, [0.0; 4]),
+        Some(FrictionLaw::Coulomb { mu, .. }) => (1, [mu, 0.0, 0.0, 0.0]),
+        Some(FrictionLaw::Lucas2014 {
+            mu_0, mu_w, u_w, ..
+        }) => (2, [mu_0, mu_w, u_w, 0.0]),
+        Some(FrictionLaw::Wang2017 { .. }) => (3, [0.0; 4]),
+        Some(FrictionLaw::Voellmy {
+            mu, xi, min_shear, ..
+        }) => (4, [mu, xi, min_shear, 0.0]),
+    }
+}
+
+/// How a tank wall catches a particle, as the shader reads it.
+fn catch_code(catch: Catch) -> u32 {
+    match catch {
+        Catch::Slip => 0,
+        Catch::Friction(_) => 1,
+        Catch::Stick => 2,
+    }
+}
+
+/// The materials as the shader reads them: density, bulk and shear moduli,
+/// alpha_phi, alpha_psi, k_c, sound speed (and a pad), per material.
+fn material_table(materials: &[DruckerPrager]) -> Vec<f64> {
+    materials
+        .iter()
+        .flat_map(|m| {
+            let (a, b, c) = (m.density, m.bulk, m.shear);
+            [a, b, c, m.alpha_phi, m.alpha_psi, m.k_c, m.sound_speed, 0.0]
+        })
+        .collect()
+}
+
+/// What of a simulation the device does not have yet, if anything.
+pub fn missing<const D: usize>(sim: &Simulation<D>) -> Option<&'static str> {
+    let params = Parameters::<D>::of(sim.case());
+    if sim.site.is_some() {
+        Some("field cases (the terrain contact)")
+    } else if params.period.is_some() {
+        Some("a periodic x")
+    } else if sim.materials.iter().any(|m| m.mu_i.is_some()) {
+        Some("the mu(I) rheology")
+    } else if sim.materials.iter().any(|m| m.friction_law.is_some()) {
+        Some("a velocity-weakening material friction (material.friction_law)")
+    } else {
+        None
+    }
+}
+
+/// The owner of the device's step: its passes, the pair sums, the two
+/// states (A, the step's start; B, the half step and then the next step)
+/// and the reductions' buffers.
+pub struct DeviceIntegrator<const D: usize> {
+    params: Parameters<D>,
+    rates: DeviceRates<D>,
+    passes: Passes,
+    constants: Constants,
+    constants_buffer: wgpu::Buffer,
+    materials: wgpu::Buffer,
+    soil: DeviceSoil,
+    a: DeviceState,
+    b: DeviceState,
+    dt: [wgpu::Buffer; 2],
+    bad: wgpu::Buffer,
+    n: usize,
+    friction_walls: bool,
+    /// Whether the normal loads have been started (the first step's push).
+    loads_started: bool,
+    stages_applied: usize,
+}
+
+/// The entry points of `shaders/step.wgsl`, in the order of `Pass`.
+const PASSES: [&str; 8] = [
+    "time_step",
+    "reduce_time_step",
+    "final_time_step",
+    "start_loads",
+    "half_step",
+    "full_step",
+    "tank_contact",
+    "check",
+];
+
+#[derive(Clone, Copy)]
+enum Pass {
+    TimeStep,
+    ReduceTimeStep,
+    FinalTimeStep,
+    StartLoads,
+    HalfStep,
+    FullStep,
+    TankContact,
+    Check,
+}
+
+impl<const D: usize> DeviceIntegrator<D> {
+    /// The device's integrator of `sim`, its soil uploaded; an error names
+    /// what of the case the device does not have yet.
+    pub fn new(gpu: &Gpu, sim: &Simulation<D>) -> Result<Self, String> {
+        let lacks =
+            |what: &str| format!("the GPU path does not have {what} yet: run it with --device cpu");
+        if let Some(what) = missing(sim) {
+            return Err(lacks(what));
+        }
+        let params = Parameters::<D>::of(sim.case());
+        let model = Integrator::model(&params, sim);
+        let friction_walls = sim
+            .walls
+            .condition
+            .contains(&crate::boundary::WallCondition::Friction);
+        let rates = DeviceRates::new(gpu, &model, (sim.lo, sim.hi), &sim.walls, friction_walls)
+            .map_err(|what| lacks(&what))?;
+        let n = sim.soil.len();
+        let h = sim.kernel.h();
+        let nu = sim
+            .materials
+            .iter()
+            .map(|m| m.kinematic_viscosity)
+            .fold(0.0, Real::max);
+        let mut constants = Constants {
+            n: n as u32,
+            contacts: friction_walls as u32,
+            relax_isolated: params.relax_isolated as u32,
+            h,
+            min_density_ratio: params.min_density_ratio,
+            bed_share: params
+                .bed_share
+                .as_ref()
+                .map_or(0.0, |s| s.at(&crate::space::Vector::<D>::zeros())),
+            dx: params.dx,
+            cfl: params.cfl,
+            force_factor: params.force_factor,
+            viscous_dt: 0.125 * h * h / nu,
+            ..Default::default()
+        };
+        if let Some(tank) = &params.tank {
+            constants.tank = 1;
+            for a in 0..D {
+                constants.catch[a] = catch_code(tank.walls[a]);
+                constants.interior[a] = tank.interior[a];
+            }
+        }
+        for a in 0..D {
+            constants.lo[a] = sim.lo[a];
+            constants.hi[a] = sim.hi[a];
+        }
+        let src = source::<D>(include_str!("shaders/step.wgsl"));
+        let groups = (n as u32).div_ceil(super::WORKGROUP) as usize;
+        Ok(Self {
+            rates,
+            passes: gpu.passes(&src, &PASSES, 20),
+            constants,
+            constants_buffer: gpu.buffer("step", &[constants]),
+            materials: gpu.buffer("materials", &material_table(&sim.materials)),
+            soil: DeviceSoil::upload(gpu, &sim.soil),
+            a: DeviceState::upload(gpu, &sim.soil.state),
+            b: DeviceState::upload(gpu, &sim.soil.state),
+            dt: [
+                gpu.empty::<f64>("dt", n),
+                gpu.empty::<f64>("dt min", groups + 1),
+            ],
+            bad: gpu.empty::<u32>("bad", 1),
+            n,
+            loads_started: !friction_walls || sim.soil.load.len() == n,
+            friction_walls,
+            stages_applied: sim.stages.applied(),
+            params,
+        })
+    }
+
+    /// The bind group of the step's passes over the current states.
+    fn group(&self, gpu: &Gpu) -> wgpu::BindGroup {
+        let (a, b) = (&self.a, &self.b);
+        gpu.bind(
+            &self.passes.group,
+            &[
+                &self.constants_buffer,
+                &self.materials,
+                &self.soil.material,
+                &self.rates.rate,
+                &self.rates.contact,
+                &a.x,
+                &a.v,
+                &a.rho,
+                &a.sigma,
+                &a.adps,
+                &a.load,
+                &b.x,
+                &b.v,
+                &b.rho,
+                &b.sigma,
+                &b.adps,
+                &b.load,
+                &self.dt[0],
+                &self.dt[1],
+                &self.bad,
+            ],
+        )
+    }
+
+    /// Records `passes` into one submission.
+    fn run(&self, gpu: &Gpu, passes: &[Pass]) {
+        let group = self.group(gpu);
+        let mut encoder = gpu.encoder();
+        for &pass in passes {
+            let items = match pass {
+                Pass::FinalTimeStep => 1,
+                _ => self.n as u32,
+            };
+            Gpu::dispatch(
+                &mut encoder,
+                &self.passes.pipelines[pass as usize],
+                &group,
+                items,
+            );
+        }
+        gpu.submit(encoder);
+    }
+
+    /// The basal law now: the case's with the stages' pore pressure ratio.
+    fn set_law(&mut self, sim: &Simulation<D>) {
+        let r_u = sim.stages.pore_pressure_ratio();
+        let law = self
+            .params
+            .friction
+            .map(|law| r_u.map_or(law, |r| law.with_pore_pressure_ratio(r)));
+        (self.constants.law, self.constants.law_params) = law_code(law);
+        self.constants.pore_pressure_ratio = law.map_or(0.0, |l| l.pore_pressure_ratio());
+    }
+
+    /// Advances one time step ending at `limit` or before, as
+    /// `Integrator::step_until` does; the simulation's clock advances, its
+    /// soil stays on the device (`download`). On divergence the device's
+    /// state is left at the last good step and the diagnosis returned.
+    pub fn step_until(
+        &mut self,
+        gpu: &Gpu,
+        sim: &mut Simulation<D>,
+        limit: Real,
+    ) -> Result<(), Diverged> {
+        sim.apply_stages();
+        if sim.stages.applied() != self.stages_applied {
+            self.stages_applied = sim.stages.applied();
+            gpu.write(&self.materials, &material_table(&sim.materials));
+            self.rates
+                .set_materials(gpu, &Integrator::model(&self.params, sim));
+        }
+        self.set_law(sim);
+        gpu.write(&self.constants_buffer, &[self.constants]);
+        self.rates.evaluate(gpu, &self.soil, &self.a, self.n);
+        let mut passes = vec![Pass::TimeStep, Pass::ReduceTimeStep, Pass::FinalTimeStep];
+        if !self.loads_started {
+            passes.insert(0, Pass::StartLoads);
+            self.loads_started = true;
+        }
+        self.run(gpu, &passes);
+        let mut dt = gpu.read::<f64>(&self.dt[1], 1)[0];
+        let mut lands_on = None;
+        for t in sim.stages.next_time().into_iter().chain([limit]) {
+            if t > sim.time && t - sim.time <= dt {
+                dt = t - sim.time;
+                lands_on = Some(t);
+            }
+        }
+        dt = dt.max(Real::MIN_POSITIVE);
+        if !dt.is_finite() {
+            return Err(Diverged(format!("time step is {dt} at t = {}", sim.time)));
+        }
+        let load_time = self.params.load_time;
+        self.constants.dt = dt;
+        self.constants.keep_half = (-0.5 * dt / load_time).exp();
+        self.constants.keep_full = (-dt / load_time).exp();
+        gpu.write(&self.constants_buffer, &[self.constants]);
+        self.run(gpu, &[Pass::HalfStep]);
+        self.rates.evaluate(gpu, &self.soil, &self.b, self.n);
+        gpu.write(&self.bad, &[u32::MAX]);
+        self.run(gpu, &[Pass::FullStep, Pass::TankContact, Pass::Check]);
+        if gpu.read::<u32>(&self.bad, 1)[0] != u32::MAX {
+            let next = self.b.download::<D>(gpu, self.n, false);
+            integrator::check(&next, sim)?;
+        }
+        std::mem::swap(&mut self.a, &mut self.b);
+        sim.time = lands_on.unwrap_or(sim.time + dt);
+        sim.steps += 1;
+        sim.dt = dt;
+        Ok(())
+    }
+
+    /// Brings the device's soil back into `sim` (the state of its clock).
+    pub fn download(&self, gpu: &Gpu, sim: &mut Simulation<D>) {
+        let load = self.friction_walls && self.loads_started;
+        sim.soil.state = self.a.download(gpu, self.n, load);
+    }
+}
