@@ -9,7 +9,7 @@ use talus::case::Case;
 use talus::compare::observed::ObservedKind;
 use talus::plan::Plan;
 use talus::run::summary::{Status, Summary};
-use talus::run::{self, RunOptions};
+use talus::run::{self, Device, RunOptions};
 use talus::sweep::vary::Vary;
 use talus::sweep::{Observation, Sweep, SweepOptions};
 
@@ -38,15 +38,24 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Where the steps are taken: the CPU's threads, or the GPU through
+        /// Vulkan (tank cases so far).
+        #[arg(long, value_enum, default_value_t = Device::Cpu)]
+        device: Device,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
     },
-    /// Continue an interrupted run from the checkpoint in its output folder.
+    /// Continue an interrupted run from the checkpoint in its output folder
+    /// (on either device, whichever the run began on).
     Resume {
         dir: PathBuf,
         #[arg(long)]
         threads: Option<usize>,
+        /// Where the steps are taken: the CPU's threads, or the GPU through
+        /// Vulkan (tank cases so far).
+        #[arg(long, value_enum, default_value_t = Device::Cpu)]
+        device: Device,
         #[arg(long)]
         quiet: bool,
     },
@@ -163,6 +172,9 @@ enum Command {
         set: Vec<String>,
         #[arg(long)]
         threads: Option<usize>,
+        /// Also check that this device can run the case.
+        #[arg(long, value_enum, default_value_t = Device::Cpu)]
+        device: Device,
     },
 }
 
@@ -245,6 +257,7 @@ fn execute(command: Command) -> anyhow::Result<()> {
             out,
             set,
             threads: n,
+            device,
             quiet,
         } => {
             threads(n)?;
@@ -257,6 +270,7 @@ fn execute(command: Command) -> anyhow::Result<()> {
                 &RunOptions {
                     out: out.clone(),
                     quiet,
+                    device,
                 },
             )
             .with_context(|| path)?;
@@ -265,6 +279,7 @@ fn execute(command: Command) -> anyhow::Result<()> {
         Command::Resume {
             dir,
             threads: n,
+            device,
             quiet,
         } => {
             threads(n)?;
@@ -273,6 +288,7 @@ fn execute(command: Command) -> anyhow::Result<()> {
                 &run::resume(&RunOptions {
                     out: dir.clone(),
                     quiet,
+                    device,
                 })?,
                 &dir,
             )
@@ -400,13 +416,21 @@ fn execute(command: Command) -> anyhow::Result<()> {
             case,
             set,
             threads: n,
+            device,
         } => {
             threads(n)?;
             let path = case.display().to_string();
             let case = Case::load(&case, &set)?;
             let plan = Plan::of(&case).map_err(|e| anyhow::anyhow!("{path}: {e}"))?;
+            let on_device = match device {
+                Device::Cpu => None,
+                Device::Gpu => Some(talus::gpu::check(&case).with_context(|| path.clone())?),
+            };
             println!("{path}: ok");
             println!("{plan}");
+            if let Some(adapter) = on_device {
+                println!("device: runs on {adapter}");
+            }
             Ok(())
         }
     }

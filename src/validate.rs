@@ -260,6 +260,7 @@ pub fn validate(opts: &ValidateOptions) -> anyhow::Result<usize> {
             &RunOptions {
                 out: dir.clone(),
                 quiet: opts.quiet,
+                device: run::Device::Cpu,
             },
         )?;
         anyhow::ensure!(

@@ -3,6 +3,9 @@
 //! .ci/run installs. A machine with neither fails these tests with the line
 //! that says how to get one.
 
+mod common;
+
+use common::talus;
 use talus::boundary::FrictionLaw;
 use talus::boundary::friction::Contact;
 use talus::boundary::{WallCondition, Walls};
@@ -14,6 +17,8 @@ use talus::gpu::step::DeviceIntegrator;
 use talus::integrator::{Integrator, Parameters};
 use talus::neighbours::CellList;
 use talus::physics::{Buffers, Neighbourhood, Rate};
+use talus::report::Report;
+use talus::run::checkpoint::{self, Checkpoint};
 use talus::scene::Scene;
 use talus::simulation::Simulation;
 use talus::space::{Real, Sym3, Tensor3, Vector};
@@ -59,18 +64,15 @@ fn check_order<const D: usize>(gpu: &Gpu, points: &[Vec<Real>]) {
     let (lo, hi, radius) = (Vector::<D>::zeros(), Vector::<D>::repeat(0.3), 0.024);
     let mut cpu = CellList::new(lo, hi, radius);
     cpu.build(&x);
-    let mut device = DeviceCells::new(gpu, lo, hi, radius);
-    let flat: Vec<f64> = x.iter().flat_map(|p| p.iter().copied()).collect();
-    // Twice, the second time over fewer particles in a smaller block: the
-    // buffers are reused.
-    device.build(gpu, &gpu.buffer("x", &flat), x.len());
+    let device = DeviceCells::new(gpu, (lo, hi), radius, x.len()).unwrap();
+    let flat = |x: &[Vector<D>]| -> Vec<f64> { x.iter().flat_map(|p| p.iter().copied()).collect() };
+    device.build(gpu, &gpu.buffer("x", &flat(&x)));
     assert_eq!(device.order(gpu), cpu.order(), "{D}D order");
     assert_eq!(device.rank(gpu), cpu.rank(), "{D}D rank");
-    let few = &x[..x.len() / 3];
-    let shrunk: Vec<Vector<D>> = few.iter().map(|p| p * 0.5).collect();
-    cpu.build(&shrunk);
-    let flat: Vec<f64> = shrunk.iter().flat_map(|p| p.iter().copied()).collect();
-    device.build(gpu, &gpu.buffer("x", &flat), shrunk.len());
+    // Rebuilt over the same particles moved into half the box.
+    let moved: Vec<Vector<D>> = x.iter().map(|p| p * 0.5).collect();
+    cpu.build(&moved);
+    device.build(gpu, &gpu.buffer("x", &flat(&moved)));
     assert_eq!(device.order(gpu), cpu.order(), "{D}D order, rebuilt");
     assert_eq!(device.rank(gpu), cpu.rank(), "{D}D rank, rebuilt");
 }
@@ -173,7 +175,8 @@ fn check_rates<const D: usize>(gpu: &Gpu, sim: &Simulation<D>, no_walls: bool, w
     let friction = friction(sim) && !no_walls;
     let (expected, expected_contacts) = cpu_rates(sim, &walls, friction);
     let model = Integrator::model(&Parameters::of(sim.case()), sim);
-    let mut device = DeviceRates::new(gpu, &model, (sim.lo, sim.hi), &walls, friction).unwrap();
+    let n = sim.soil.len();
+    let device = DeviceRates::new(gpu, &model, (sim.lo, sim.hi), &walls, (n, friction)).unwrap();
     let (got, contacts) = device.rates(gpu, &sim.soil, &sim.soil.state);
     for (i, (g, e)) in got.iter().zip(&expected).enumerate() {
         assert_eq!(
@@ -300,6 +303,13 @@ fn parity_after<const D: usize>(
             .unwrap();
     }
     on_device.download(gpu, &mut device);
+    differences(&cpu, &device)
+}
+
+/// The largest difference of every particle's state between `cpu` and
+/// `device` (matched by id: the CPU reorders its particles by cell),
+/// relative to each field's largest value, by field.
+fn differences<const D: usize>(cpu: &Simulation<D>, device: &Simulation<D>) -> Vec<(String, Real)> {
     assert_eq!(cpu.steps, device.steps);
     assert!(
         (cpu.time - device.time).abs() <= 1e-12 * cpu.time,
@@ -307,7 +317,6 @@ fn parity_after<const D: usize>(
         cpu.time,
         device.time
     );
-    // The CPU reorders its particles by cell: match them by id.
     let mut by_id = vec![0; cpu.soil.len()];
     for (k, &id) in cpu.soil.id.iter().enumerate() {
         by_id[id as usize] = k;
@@ -395,4 +404,214 @@ fn a_hundred_steps_on_the_device_are_the_cpus_on_every_wall() {
     let mut block = talus::bench::block3d(400);
     block.material.cohesion = 1e5;
     check_hundred_steps::<3>(&gpu, &block, "3D block");
+}
+
+/// `sim` through its checkpoint file and back, as `talus resume` reads it.
+fn through_checkpoint<const D: usize>(sim: &Simulation<D>) -> Simulation<D> {
+    let dir = tempfile::tempdir().unwrap();
+    Checkpoint {
+        case: sim.case().clone(),
+        soil: sim.soil.clone(),
+        time: sim.time,
+        steps: sim.steps,
+        dt: sim.dt,
+        stages_applied: sim.stages.applied(),
+        next_output: 0.0,
+        frames: Vec::new(),
+        series: Vec::new(),
+        report: Report::new(sim),
+        lost_volume: sim.lost_volume,
+        wall_seconds: 0.0,
+    }
+    .write(dir.path())
+    .unwrap();
+    let (_, payload) = checkpoint::read(dir.path()).unwrap();
+    let c = Checkpoint::<D>::decode(&payload).unwrap();
+    let scene = Scene::build(&c.case).unwrap();
+    let mut back =
+        Simulation::restore(c.case, scene, c.soil, c.time, c.steps, c.stages_applied).unwrap();
+    back.dt = c.dt;
+    back
+}
+
+#[test]
+fn a_checkpoint_written_on_one_device_resumes_on_the_other() {
+    let gpu = gpu();
+    let case = elastic_bui(&[]);
+    let start = || Simulation::<2>::new(case.clone(), Scene::build(&case).unwrap());
+    let end = case.time.end;
+    // The CPU alone, 60 steps.
+    let mut reference = start();
+    let mut integrator = Integrator::new(&reference);
+    for _ in 0..60 {
+        integrator.step(&mut reference).unwrap();
+    }
+    // 30 on the device, then 30 on the CPU from its checkpoint.
+    let mut sim = start();
+    let mut device = DeviceIntegrator::new(&gpu, &sim).unwrap();
+    for _ in 0..30 {
+        device.step_until(&gpu, &mut sim, end).unwrap();
+    }
+    device.download(&gpu, &mut sim);
+    let mut resumed = through_checkpoint(&sim);
+    let mut integrator = Integrator::new(&resumed);
+    for _ in 0..30 {
+        integrator.step(&mut resumed).unwrap();
+    }
+    for (name, worst) in differences(&reference, &resumed) {
+        assert!(
+            worst <= 1e-9,
+            "device then CPU: {name} differs by {worst:.2e}"
+        );
+    }
+    // 30 on the CPU, then 30 on the device from its checkpoint.
+    let mut sim = start();
+    let mut integrator = Integrator::new(&sim);
+    for _ in 0..30 {
+        integrator.step(&mut sim).unwrap();
+    }
+    let mut resumed = through_checkpoint(&sim);
+    let mut device = DeviceIntegrator::new(&gpu, &resumed).unwrap();
+    for _ in 0..30 {
+        device.step_until(&gpu, &mut resumed, end).unwrap();
+    }
+    device.download(&gpu, &mut resumed);
+    for (name, worst) in differences(&reference, &resumed) {
+        assert!(
+            worst <= 1e-9,
+            "CPU then device: {name} differs by {worst:.2e}"
+        );
+    }
+}
+
+/// A repeated run on the device is bit-identical: the order of every sum
+/// is fixed (the cells' by particle index, not by how the atomics fell).
+#[test]
+fn a_run_on_the_device_repeats_bit_for_bit() {
+    let gpu = gpu();
+    let case = bui_with(&[], &[]);
+    let run = || {
+        let mut sim = Simulation::<2>::new(case.clone(), Scene::build(&case).unwrap());
+        let mut device = DeviceIntegrator::new(&gpu, &sim).unwrap();
+        for _ in 0..150 {
+            device.step_until(&gpu, &mut sim, case.time.end).unwrap();
+        }
+        device.download(&gpu, &mut sim);
+        sim
+    };
+    let (a, b) = (run(), run());
+    assert_eq!(a.time.to_bits(), b.time.to_bits());
+    assert_eq!(a.soil.x, b.soil.x);
+    assert_eq!(a.soil.v, b.soil.v);
+    assert_eq!(a.soil.sigma, b.soil.sigma);
+    assert_eq!(a.soil.adps, b.soil.adps);
+}
+
+/// `talus run` of the Bui case at dx 10 mm to `end` on `device`, into
+/// `out`: its summary.json.
+fn bui_run(device: &str, end: &str, out: &std::path::Path) -> serde_json::Value {
+    let run = talus(&[
+        "run",
+        "cases/bui2008.toml",
+        "--set",
+        "resolution.dx=0.01",
+        "--set",
+        &format!("time.end={end}"),
+        "--device",
+        device,
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+/// The Bui collapse run by `talus run` on both devices to `end`: the fronts
+/// within one spacing (10 mm), the surfaces' RMS against the experiment
+/// within 1 mm of each other, the heights at the wall within one spacing.
+fn bui_on_both_devices(end: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let cpu = bui_run("cpu", end, &dir.path().join("cpu"));
+    let gpu = bui_run("gpu", end, &dir.path().join("gpu"));
+    assert_eq!(cpu["device"], "cpu");
+    assert!(
+        gpu["device"].as_str().unwrap().starts_with("gpu: "),
+        "{}",
+        gpu["device"]
+    );
+    let at = |s: &serde_json::Value, path: &[&str]| {
+        path.iter()
+            .fold(s, |v, k| &v[*k])
+            .as_f64()
+            .unwrap_or_else(|| panic!("{path:?}"))
+    };
+    for (path, tolerance) in [
+        (&["headline", "front_m"][..], 0.01),
+        (&["headline", "height_at_wall_m"][..], 0.01),
+        (&["headline", "reference", "surface_rms_m"][..], 0.001),
+    ] {
+        let (c, g) = (at(&cpu, path), at(&gpu, path));
+        assert!(
+            (c - g).abs() <= tolerance,
+            "{path:?} at t = {end} s: {c} (CPU) against {g} (GPU)"
+        );
+    }
+}
+
+#[test]
+fn the_bui_collapse_runs_alike_on_both_devices_while_it_flows() {
+    bui_on_both_devices("0.3");
+}
+
+/// The whole collapse to rest (t = 1 s): about two minutes on the software
+/// device (`cargo test --release -- --ignored`).
+#[test]
+#[ignore]
+fn the_bui_collapse_ends_alike_on_both_devices() {
+    bui_on_both_devices("1.0");
+}
+
+#[test]
+fn without_an_adapter_a_gpu_run_says_how_to_get_one_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args(["run", "cases/bui2008.toml", "--device", "gpu", "--out"])
+        .arg(&out)
+        .current_dir(common::root())
+        .env("VK_ICD_FILENAMES", dir.path().join("no-driver.json"))
+        .env("VK_DRIVER_FILES", dir.path().join("no-driver.json"))
+        .output()
+        .unwrap();
+    assert!(!run.status.success());
+    let err = String::from_utf8_lossy(&run.stderr);
+    let last = err.lines().last().unwrap_or_default();
+    assert!(
+        last.contains("no GPU adapter") && last.contains("mesa-vulkan-drivers"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing written");
+}
+
+#[test]
+fn a_case_the_device_cannot_run_yet_is_named_by_check() {
+    let check = talus(&["check", "cases/yigong.toml", "--device", "gpu"]);
+    assert!(!check.status.success());
+    let err = String::from_utf8_lossy(&check.stderr);
+    assert!(
+        err.contains("field cases") && err.contains("--device cpu"),
+        "{err}"
+    );
+    let check = talus(&["check", "cases/bui2008.toml", "--device", "gpu"]);
+    assert!(
+        check.status.success(),
+        "{}",
+        String::from_utf8_lossy(&check.stderr)
+    );
+    assert!(String::from_utf8_lossy(&check.stdout).contains("device: runs on"));
 }

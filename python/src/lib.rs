@@ -611,8 +611,15 @@ fn resume(py: Python<'_>, dir: PathBuf) -> PyResult<PySimulation> {
 fn run_case(py: Python<'_>, case: &PyCase, out: PathBuf, quiet: bool) -> PyResult<String> {
     let case = case.case.clone();
     let worker = std::thread::spawn(move || {
-        runs::run(case, &RunOptions { out, quiet })
-            .map(|s| serde_json::to_string(&s).expect("a summary serialises"))
+        runs::run(
+            case,
+            &RunOptions {
+                out,
+                quiet,
+                device: runs::Device::Cpu,
+            },
+        )
+        .map(|s| serde_json::to_string(&s).expect("a summary serialises"))
     });
     let mut interrupted = None;
     while !worker.is_finished() {

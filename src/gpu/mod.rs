@@ -9,9 +9,11 @@
 //!
 //! Landed so far: the device (`Gpu`), the neighbour sort by cell
 //! (`cells::DeviceCells`, the CPU's order exactly) and the soil pair sums
-//! (`rates::DeviceRates`). The wall images, the stress update, the
-//! integrator and the friction laws are still CPU only, so no command runs
-//! on the device yet.
+//! (`rates::DeviceRates`) with the wall images, and the whole step of a
+//! tank case (`step::DeviceIntegrator`): `talus run --device gpu`. Field
+//! cases (the terrain contact, the hazard maps), a periodic x, mu(I) and a
+//! velocity-weakening material friction are CPU only so far
+//! (`step::missing` says which a case needs).
 //!
 //! Without a GPU, the software Vulkan device of Mesa (lavapipe; Debian's
 //! `mesa-vulkan-drivers` and `libvulkan1`) runs the same shaders on the
@@ -21,6 +23,10 @@ pub mod cells;
 pub mod rates;
 pub mod step;
 
+use crate::case::Case;
+use crate::scene::Scene;
+use crate::simulation::Simulation;
+use crate::space::{InDimension, dispatch};
 use bytemuck::Pod;
 use wgpu::util::DeviceExt;
 
@@ -245,6 +251,24 @@ impl Gpu {
     fn submit(&self, encoder: wgpu::CommandEncoder) {
         self.queue.submit([encoder.finish()]);
     }
+}
+
+/// Whether the device can run `case`: the adapter's name, or an error that
+/// says there is none or what of the case the device lacks.
+pub fn check(case: &Case) -> anyhow::Result<String> {
+    struct Lacks<'a>(&'a Case);
+    impl InDimension for Lacks<'_> {
+        type Output = anyhow::Result<Option<&'static str>>;
+        fn call<const D: usize>(self) -> Self::Output {
+            let scene = Scene::build(self.0).map_err(anyhow::Error::msg)?;
+            Ok(step::missing(&Simulation::<D>::new(self.0.clone(), scene)))
+        }
+    }
+    let gpu = Gpu::open()?;
+    if let Some(what) = dispatch(case.dimension, Lacks(case))? {
+        anyhow::bail!("{}", step::lacks(what));
+    }
+    Ok(gpu.name)
 }
 
 /// The WGSL source of a pass in `D` dimensions: the dimension, the shared

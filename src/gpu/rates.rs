@@ -204,20 +204,20 @@ pub struct DeviceRates<const D: usize> {
     has_art: wgpu::Buffer,
     pub(crate) rate: wgpu::Buffer,
     pub(crate) contact: wgpu::Buffer,
-    /// The particles the buffers have room for.
-    room: usize,
+    /// The number of soil particles.
+    n: usize,
 }
 
 impl<const D: usize> DeviceRates<D> {
-    /// The device's pair sums of `model` over particles in `[lo, hi]` beside
-    /// `walls`, with `friction` the friction walls' contacts; an error
-    /// names what of `model` the device does not have yet.
+    /// The device's pair sums of `model` over `n` particles in the box
+    /// `bounds` beside `walls`, with `friction` the friction walls'
+    /// contacts; an error names what of `model` the device does not have.
     pub fn new(
         gpu: &Gpu,
         model: &Model<'_, D>,
-        (lo, hi): (Vector<D>, Vector<D>),
+        bounds: (Vector<D>, Vector<D>),
         walls: &Walls<D>,
-        friction: bool,
+        (n, friction): (usize, bool),
     ) -> Result<Self, String> {
         if model.materials.iter().any(|m| m.mu_i.is_some()) {
             return Err("the mu(I) rheology".into());
@@ -235,12 +235,12 @@ impl<const D: usize> DeviceRates<D> {
             })
             .collect();
         let walls_x = gpu.buffer("wall x", &flat(&walls.x));
-        let mut wall_cells = DeviceCells::new(gpu, lo, hi, support);
-        wall_cells.build(gpu, &walls_x, walls.len());
+        let wall_cells = DeviceCells::new(gpu, bounds, support, walls.len())?;
+        wall_cells.build(gpu, &walls_x);
         let constants = Constants::of(model, &pairs, walls, friction);
         Ok(Self {
             passes: gpu.passes(&src, &["artificial", "sums"], 22),
-            cells: DeviceCells::new(gpu, lo, hi, support),
+            cells: DeviceCells::new(gpu, bounds, support, n)?,
             walls: DeviceWalls {
                 cells: wall_cells,
                 x: walls_x,
@@ -250,11 +250,11 @@ impl<const D: usize> DeviceRates<D> {
             friction,
             constants: gpu.buffer("constants", &[constants]),
             pairs: gpu.buffer("pairs", &pair_table(&pairs)),
-            art: gpu.empty::<f64>("art", 0),
-            has_art: gpu.empty::<u32>("has art", 0),
-            rate: gpu.empty::<f64>("rate", 0),
-            contact: gpu.empty::<f64>("contact", 0),
-            room: 0,
+            art: gpu.empty::<f64>("art", n * D * D),
+            has_art: gpu.empty::<u32>("has art", n),
+            rate: gpu.empty::<f64>("rate", n * stride(D)),
+            contact: gpu.empty::<f64>("contact", n * (D + 1)),
+            n,
         })
     }
 
@@ -263,17 +263,16 @@ impl<const D: usize> DeviceRates<D> {
         gpu.write(&self.pairs, &pair_table(&MaterialPairs::of::<D>(model)));
     }
 
-    /// Evaluates the rates (and contacts) of the `n` particles of `soil` at
-    /// `state`, both on the device.
-    pub(crate) fn evaluate(&mut self, gpu: &Gpu, soil: &DeviceSoil, state: &DeviceState, n: usize) {
-        if n > self.room {
-            self.room = n;
-            self.art = gpu.empty::<f64>("art", n * D * D);
-            self.has_art = gpu.empty::<u32>("has art", n);
-            self.rate = gpu.empty::<f64>("rate", n * stride(D));
-            self.contact = gpu.empty::<f64>("contact", n * (D + 1));
-        }
-        self.cells.build(gpu, &state.x, n);
+    /// Records into `encoder` the passes that evaluate the rates (and
+    /// contacts) of `soil` at `state`, both on the device.
+    pub(crate) fn record(
+        &self,
+        gpu: &Gpu,
+        encoder: &mut wgpu::CommandEncoder,
+        soil: &DeviceSoil,
+        state: &DeviceState,
+    ) {
+        self.cells.record(gpu, encoder, &state.x);
         let (c, w) = (&self.cells, &self.walls);
         let group = gpu.bind(
             &self.passes.group,
@@ -302,16 +301,15 @@ impl<const D: usize> DeviceRates<D> {
                 &self.contact,
             ],
         );
-        let mut encoder = gpu.encoder();
         for pipeline in &self.passes.pipelines {
-            Gpu::dispatch(&mut encoder, pipeline, &group, n as u32);
+            Gpu::dispatch(encoder, pipeline, &group, self.n as u32);
         }
-        gpu.submit(encoder);
     }
 
     /// The rates and, with friction walls, the contacts of the last
-    /// evaluation of `n` particles, read back by particle index.
-    pub(crate) fn read(&self, gpu: &Gpu, n: usize) -> (Vec<Rate<D>>, Vec<Contact<D>>) {
+    /// evaluation, read back by particle index.
+    pub(crate) fn read(&self, gpu: &Gpu) -> (Vec<Rate<D>>, Vec<Contact<D>>) {
+        let n = self.n;
         let values: Vec<f64> = gpu.read(&self.rate, n * stride(D));
         let rates = values
             .chunks_exact(stride(D))
@@ -340,15 +338,16 @@ impl<const D: usize> DeviceRates<D> {
     /// Every soil particle's rates at `state` (`physics::Model::rates`),
     /// and with friction walls what they do to each, by particle index.
     pub fn rates(
-        &mut self,
+        &self,
         gpu: &Gpu,
         soil: &Soil<D>,
         state: &State<D>,
     ) -> (Vec<Rate<D>>, Vec<Contact<D>>) {
-        let n = state.x.len();
         let device = DeviceState::upload(gpu, state);
-        self.evaluate(gpu, &DeviceSoil::upload(gpu, soil), &device, n);
-        self.read(gpu, n)
+        let mut encoder = gpu.encoder();
+        self.record(gpu, &mut encoder, &DeviceSoil::upload(gpu, soil), &device);
+        gpu.submit(encoder);
+        self.read(gpu)
     }
 }
 

@@ -35,6 +35,10 @@ struct Constants {
     dt: f64,
     keep_half: f64,
     keep_full: f64,
+    time: f64,
+    limit: f64,
+    next_stage: f64,
+    load_time: f64,
     h: f64,
     min_density_ratio: f64,
     law_params: [f64; 4],
@@ -103,6 +107,11 @@ pub fn missing<const D: usize>(sim: &Simulation<D>) -> Option<&'static str> {
     }
 }
 
+/// The error of a case that needs `what`, which the device lacks.
+pub fn lacks(what: &str) -> String {
+    format!("the GPU path does not have {what} yet: run it with --device cpu")
+}
+
 /// The owner of the device's step: its passes, the pair sums, the two
 /// states (A, the step's start; B, the half step and then the next step)
 /// and the reductions' buffers.
@@ -118,6 +127,7 @@ pub struct DeviceIntegrator<const D: usize> {
     b: DeviceState,
     dt: [wgpu::Buffer; 2],
     bad: wgpu::Buffer,
+    result: wgpu::Buffer,
     n: usize,
     friction_walls: bool,
     /// Whether the normal loads have been started (the first step's push).
@@ -126,7 +136,7 @@ pub struct DeviceIntegrator<const D: usize> {
 }
 
 /// The entry points of `shaders/step.wgsl`, in the order of `Pass`.
-const PASSES: [&str; 8] = [
+const PASSES: [&str; 9] = [
     "time_step",
     "reduce_time_step",
     "final_time_step",
@@ -135,9 +145,10 @@ const PASSES: [&str; 8] = [
     "full_step",
     "tank_contact",
     "check",
+    "finish",
 ];
 
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, PartialEq)]
 enum Pass {
     TimeStep,
     ReduceTimeStep,
@@ -147,6 +158,7 @@ enum Pass {
     FullStep,
     TankContact,
     Check,
+    Finish,
 }
 
 impl<const D: usize> DeviceIntegrator<D> {
@@ -164,9 +176,15 @@ impl<const D: usize> DeviceIntegrator<D> {
             .walls
             .condition
             .contains(&crate::boundary::WallCondition::Friction);
-        let rates = DeviceRates::new(gpu, &model, (sim.lo, sim.hi), &sim.walls, friction_walls)
-            .map_err(|what| lacks(&what))?;
         let n = sim.soil.len();
+        let rates = DeviceRates::new(
+            gpu,
+            &model,
+            (sim.lo, sim.hi),
+            &sim.walls,
+            (n, friction_walls),
+        )
+        .map_err(|what| lacks(&what))?;
         let h = sim.kernel.h();
         let nu = sim
             .materials
@@ -187,6 +205,7 @@ impl<const D: usize> DeviceIntegrator<D> {
             cfl: params.cfl,
             force_factor: params.force_factor,
             viscous_dt: 0.125 * h * h / nu,
+            load_time: params.load_time,
             ..Default::default()
         };
         if let Some(tank) = &params.tank {
@@ -204,7 +223,7 @@ impl<const D: usize> DeviceIntegrator<D> {
         let groups = (n as u32).div_ceil(super::WORKGROUP) as usize;
         Ok(Self {
             rates,
-            passes: gpu.passes(&src, &PASSES, 20),
+            passes: gpu.passes(&src, &PASSES, 21),
             constants,
             constants_buffer: gpu.buffer("step", &[constants]),
             materials: gpu.buffer("materials", &material_table(&sim.materials)),
@@ -216,6 +235,7 @@ impl<const D: usize> DeviceIntegrator<D> {
                 gpu.empty::<f64>("dt min", groups + 1),
             ],
             bad: gpu.empty::<u32>("bad", 1),
+            result: gpu.empty::<f64>("result", 3),
             n,
             loads_started: !friction_walls || sim.soil.load.len() == n,
             friction_walls,
@@ -250,27 +270,26 @@ impl<const D: usize> DeviceIntegrator<D> {
                 &self.dt[0],
                 &self.dt[1],
                 &self.bad,
+                &self.result,
             ],
         )
     }
 
-    /// Records `passes` into one submission.
-    fn run(&self, gpu: &Gpu, passes: &[Pass]) {
+    /// Records `passes` into `encoder`.
+    fn record(&self, gpu: &Gpu, encoder: &mut wgpu::CommandEncoder, passes: &[Pass]) {
         let group = self.group(gpu);
-        let mut encoder = gpu.encoder();
         for &pass in passes {
             let items = match pass {
-                Pass::FinalTimeStep => 1,
+                Pass::FinalTimeStep | Pass::Finish => 1,
                 _ => self.n as u32,
             };
             Gpu::dispatch(
-                &mut encoder,
+                encoder,
                 &self.passes.pipelines[pass as usize],
                 &group,
                 items,
             );
         }
-        gpu.submit(encoder);
     }
 
     /// The basal law now: the case's with the stages' pore pressure ratio.
@@ -285,9 +304,11 @@ impl<const D: usize> DeviceIntegrator<D> {
     }
 
     /// Advances one time step ending at `limit` or before, as
-    /// `Integrator::step_until` does; the simulation's clock advances, its
-    /// soil stays on the device (`download`). On divergence the device's
-    /// state is left at the last good step and the diagnosis returned.
+    /// `Integrator::step_until` does, in one submission to the device;
+    /// three numbers come back (the time step, where the clock landed, the
+    /// check). The simulation's clock advances, its soil stays on the
+    /// device (`download`). On divergence the device's state is left at
+    /// the last good step and the diagnosis returned.
     pub fn step_until(
         &mut self,
         gpu: &Gpu,
@@ -302,41 +323,41 @@ impl<const D: usize> DeviceIntegrator<D> {
                 .set_materials(gpu, &Integrator::model(&self.params, sim));
         }
         self.set_law(sim);
+        self.constants.time = sim.time;
+        self.constants.limit = limit;
+        self.constants.next_stage = sim.stages.next_time().unwrap_or(Real::INFINITY);
         gpu.write(&self.constants_buffer, &[self.constants]);
-        self.rates.evaluate(gpu, &self.soil, &self.a, self.n);
-        let mut passes = vec![Pass::TimeStep, Pass::ReduceTimeStep, Pass::FinalTimeStep];
+        let mut encoder = gpu.encoder();
+        self.rates.record(gpu, &mut encoder, &self.soil, &self.a);
         if !self.loads_started {
-            passes.insert(0, Pass::StartLoads);
+            self.record(gpu, &mut encoder, &[Pass::StartLoads]);
             self.loads_started = true;
         }
-        self.run(gpu, &passes);
-        let mut dt = gpu.read::<f64>(&self.dt[1], 1)[0];
-        let mut lands_on = None;
-        for t in sim.stages.next_time().into_iter().chain([limit]) {
-            if t > sim.time && t - sim.time <= dt {
-                dt = t - sim.time;
-                lands_on = Some(t);
-            }
-        }
-        dt = dt.max(Real::MIN_POSITIVE);
+        use Pass::*;
+        self.record(
+            gpu,
+            &mut encoder,
+            &[TimeStep, ReduceTimeStep, FinalTimeStep, HalfStep],
+        );
+        self.rates.record(gpu, &mut encoder, &self.soil, &self.b);
+        self.record(gpu, &mut encoder, &[FullStep, TankContact, Check, Finish]);
+        gpu.submit(encoder);
+        let [dt, lands_on, bad] = gpu.read::<f64>(&self.result, 3)[..] else {
+            unreachable!("three numbers")
+        };
         if !dt.is_finite() {
             return Err(Diverged(format!("time step is {dt} at t = {}", sim.time)));
         }
-        let load_time = self.params.load_time;
-        self.constants.dt = dt;
-        self.constants.keep_half = (-0.5 * dt / load_time).exp();
-        self.constants.keep_full = (-dt / load_time).exp();
-        gpu.write(&self.constants_buffer, &[self.constants]);
-        self.run(gpu, &[Pass::HalfStep]);
-        self.rates.evaluate(gpu, &self.soil, &self.b, self.n);
-        gpu.write(&self.bad, &[u32::MAX]);
-        self.run(gpu, &[Pass::FullStep, Pass::TankContact, Pass::Check]);
-        if gpu.read::<u32>(&self.bad, 1)[0] != u32::MAX {
+        if bad != u32::MAX as f64 {
             let next = self.b.download::<D>(gpu, self.n, false);
             integrator::check(&next, sim)?;
         }
         std::mem::swap(&mut self.a, &mut self.b);
-        sim.time = lands_on.unwrap_or(sim.time + dt);
+        sim.time = if lands_on >= 0.0 {
+            lands_on
+        } else {
+            sim.time + dt
+        };
         sim.steps += 1;
         sim.dt = dt;
         Ok(())

@@ -8,7 +8,9 @@ pub mod summary;
 
 use crate::case::{Case, FrameFormat};
 use crate::files::lock_folder;
-use crate::integrator::Integrator;
+use crate::gpu::Gpu;
+use crate::gpu::step::DeviceIntegrator;
+use crate::integrator::{Diverged, Integrator};
 use crate::output::csv::{SeriesRow, write_particles, write_series};
 use crate::output::{rows, vtk};
 use crate::report::{Report, Results};
@@ -30,6 +32,68 @@ pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 pub struct RunOptions {
     pub out: PathBuf,
     pub quiet: bool,
+    /// Where the steps are taken.
+    pub device: Device,
+}
+
+/// Where a run takes its steps (`--device`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Device {
+    /// The CPU's threads.
+    #[default]
+    Cpu,
+    /// The GPU, through Vulkan (`gpu`): the whole step on the card, the
+    /// soil back on the host only for frames, series and checkpoints.
+    Gpu,
+}
+
+/// What takes the steps: the CPU's integrator, or the device's with the
+/// device it runs on.
+enum Stepper<const D: usize> {
+    Cpu(Box<Integrator<D>>),
+    Gpu(Box<(Gpu, DeviceIntegrator<D>)>),
+}
+
+impl<const D: usize> Stepper<D> {
+    /// The stepper of `sim` on `device`; an error (before anything is
+    /// written) where there is no adapter or the device lacks what the
+    /// case needs.
+    fn new(sim: &Simulation<D>, device: Device) -> anyhow::Result<Self> {
+        Ok(match device {
+            Device::Cpu => Stepper::Cpu(Box::new(Integrator::new(sim))),
+            Device::Gpu => {
+                let gpu = Gpu::open()?;
+                let integrator = DeviceIntegrator::new(&gpu, sim).map_err(anyhow::Error::msg)?;
+                Stepper::Gpu(Box::new((gpu, integrator)))
+            }
+        })
+    }
+
+    fn step_until(&mut self, sim: &mut Simulation<D>, limit: Real) -> Result<(), Diverged> {
+        match self {
+            Stepper::Cpu(integrator) => integrator.step_until(sim, limit),
+            Stepper::Gpu(device) => {
+                let (gpu, integrator) = &mut **device;
+                integrator.step_until(gpu, sim, limit)
+            }
+        }
+    }
+
+    /// Brings the soil into `sim` where the steps keep it elsewhere (the
+    /// device's memory), before anything reads it.
+    fn sync(&self, sim: &mut Simulation<D>) {
+        if let Stepper::Gpu(device) = self {
+            device.1.download(&device.0, sim);
+        }
+    }
+
+    /// What `summary.json` names the device by.
+    fn name(&self) -> String {
+        match self {
+            Stepper::Cpu(_) => "cpu".into(),
+            Stepper::Gpu(device) => format!("gpu: {}", device.0.name),
+        }
+    }
 }
 
 /// Runs a case to its end time (or until it diverges or is interrupted),
@@ -64,7 +128,7 @@ struct Runner<'a, const D: usize> {
     /// The run folder's lock, held for the run.
     _lock: std::fs::File,
     sim: Simulation<D>,
-    integrator: Integrator<D>,
+    stepper: Stepper<D>,
     report: Report,
     opts: &'a RunOptions,
     frames: Vec<(Real, String)>,
@@ -81,12 +145,13 @@ impl<'a, const D: usize> Runner<'a, D> {
         let next_output = case.time.output_interval;
         let scene = Scene::build(&case).map_err(anyhow::Error::msg)?;
         let sim = Simulation::new(case, scene);
+        let stepper = Stepper::new(&sim, opts.device)?;
         std::fs::create_dir_all(opts.out.join("frames"))
             .with_context(|| format!("cannot create {}", opts.out.display()))?;
         Ok(Self {
             _lock: lock_folder(&opts.out).map_err(anyhow::Error::msg)?,
             next_output,
-            integrator: Integrator::new(&sim),
+            stepper,
             report: Report::new(&sim),
             sim,
             opts,
@@ -107,7 +172,7 @@ impl<'a, const D: usize> Runner<'a, D> {
         sim.lost_volume = c.lost_volume;
         Ok(Self {
             _lock: lock_folder(&opts.out).map_err(anyhow::Error::msg)?,
-            integrator: Integrator::new(&sim),
+            stepper: Stepper::new(&sim, opts.device)?,
             sim,
             report: c.report,
             opts,
@@ -152,6 +217,7 @@ impl<'a, const D: usize> Runner<'a, D> {
             Ok(ended) => ended,
             Err(e) => (Status::Failed, Some(format!("{e:#}"))),
         };
+        self.stepper.sync(&mut self.sim);
         let wall = self.wall_before + start.elapsed().as_secs_f64();
         let saved = self.checkpoint(wall);
         if status != Status::Failed {
@@ -188,24 +254,32 @@ impl<'a, const D: usize> Runner<'a, D> {
             }
             let stop = stops.iter().copied().find(|&s| s > self.sim.time);
             let stepped = self
-                .integrator
+                .stepper
                 .step_until(&mut self.sim, stop.unwrap_or(end).min(end));
             if let Err(d) = stepped {
                 bar.finish_and_clear();
+                self.stepper.sync(&mut self.sim);
                 self.output("last_good")?;
                 return Ok((Status::Diverged, Some(d.0)));
             }
-            self.report.update(&self.sim);
             let t = self.sim.time;
+            let frame = t >= self.next_output * (1.0 - 1e-9) || t >= end * (1.0 - 1e-12);
+            let checkpoint = last_checkpoint.elapsed().as_secs_f64() >= every;
+            // A field report takes every step (its hazard maps): the device
+            // does not run field cases yet (`gpu::step::missing`).
+            if stop == Some(t) || frame || checkpoint || self.sim.site.is_some() {
+                self.stepper.sync(&mut self.sim);
+            }
+            self.report.update(&self.sim);
             if stop == Some(t) {
                 self.report.stop(&self.sim, t, &self.opts.out)?;
             }
-            if t >= self.next_output * (1.0 - 1e-9) || t >= end * (1.0 - 1e-12) {
+            if frame {
                 let name = format!("frame_{:04}", self.frames.len());
                 self.output(&name)?;
                 self.next_output += interval;
             }
-            if last_checkpoint.elapsed().as_secs_f64() >= every {
+            if checkpoint {
                 self.checkpoint(self.wall_before + start.elapsed().as_secs_f64())?;
                 last_checkpoint = Instant::now();
             }
@@ -282,6 +356,7 @@ impl<'a, const D: usize> Runner<'a, D> {
             wall_seconds: wall,
             particle_steps_per_second: sim.soil.len() as Real * sim.steps as Real / wall.max(1e-9),
             threads: rayon::current_num_threads(),
+            device: self.stepper.name(),
             status,
             diagnosis,
             smoothing_length_m: sim.kernel.h(),

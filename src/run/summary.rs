@@ -49,6 +49,8 @@ pub struct Summary {
     /// Soil particle-steps per wall second.
     pub particle_steps_per_second: Real,
     pub threads: usize,
+    /// Where the steps were taken: "cpu", or "gpu: " and the adapter.
+    pub device: String,
     pub status: Status,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub diagnosis: Option<String>,

@@ -1,5 +1,5 @@
 // The cell list on the device (gpu::cells): a counting sort of the
-// particles by cell over the occupied block of cells, in the CPU's order
+// particles by cell over the grid's block of cells, in the CPU's order
 // (neighbours::CellList: cells by linear index, axis 0 fastest; by particle
 // index inside a cell).
 
@@ -7,20 +7,18 @@
 @group(0) @binding(1) var<storage, read_write> x: array<f64>;
 // Each particle's cell coordinates in the whole box (n D).
 @group(0) @binding(2) var<storage, read_write> coord: array<u32>;
-// The occupied block: lowest then highest coordinate per axis.
-@group(0) @binding(3) var<storage, read_write> bounds: array<atomic<u32>, 6>;
 // Each particle's cell in the block.
-@group(0) @binding(4) var<storage, read_write> key: array<u32>;
+@group(0) @binding(3) var<storage, read_write> key: array<u32>;
 // Particles per cell, then how many are placed.
-@group(0) @binding(5) var<storage, read_write> count: array<atomic<u32>>;
+@group(0) @binding(4) var<storage, read_write> count: array<atomic<u32>>;
 // cell_start: start[c]..start[c + 1] indexes `sorted` for cell c.
-@group(0) @binding(6) var<storage, read_write> start: array<u32>;
+@group(0) @binding(5) var<storage, read_write> start: array<u32>;
 // The sums of each workgroup's cells, then their exclusive scan.
-@group(0) @binding(7) var<storage, read_write> block_sum: array<u32>;
-@group(0) @binding(8) var<storage, read_write> sorted: array<u32>;
-@group(0) @binding(9) var<storage, read_write> rank: array<u32>;
+@group(0) @binding(6) var<storage, read_write> block_sum: array<u32>;
+@group(0) @binding(7) var<storage, read_write> sorted: array<u32>;
+@group(0) @binding(8) var<storage, read_write> rank: array<u32>;
 
-// Cell coordinates, clamped to the box (CellList::coords), and the block.
+// Cell coordinates, clamped to the box (CellList::coords).
 @compute @workgroup_size(WORKGROUP)
 fn coords(@builtin(global_invocation_id) id: vec3<u32>) {
     let i = id.x;
@@ -32,8 +30,6 @@ fn coords(@builtin(global_invocation_id) id: vec3<u32>) {
         let f = min(max((x[i * D + a] - grid.origin[a]) * grid.inv_cell[a], 0.0), top);
         let c = u32(floor(f));
         coord[i * D + a] = c;
-        atomicMin(&bounds[a], c);
-        atomicMax(&bounds[3u + a], c);
     }
 }
 

@@ -21,10 +21,17 @@ struct Step {
     catch2: u32,
     pad0: u32,
     pad1: u32,
-    // The step dt, and exp(-dt'/T) of each sub-step dt' (half, full).
+    // The step dt, and exp(-dt'/T) of each sub-step dt' (half, full), as
+    // final_time_step sets them.
     dt: f64,
     keep_half: f64,
     keep_full: f64,
+    // The clock, the time the step may not pass, the next stage's time
+    // (infinity: none), the load time T.
+    time: f64,
+    limit: f64,
+    next_stage: f64,
+    load_time: f64,
     h: f64,
     min_density_ratio: f64,
     // The law's parameters (gpu::step::law) and its pore pressure ratio.
@@ -67,6 +74,9 @@ struct Step {
 @group(0) @binding(18) var<storage, read_write> dt_min: array<f64>;
 // The first particle whose new state is bad (u32 max: none).
 @group(0) @binding(19) var<storage, read_write> bad: atomic<u32>;
+// What the host reads back: dt, the time the clock lands on (-1: none),
+// the first bad particle.
+@group(0) @binding(20) var<storage, read_write> result: array<f64, 3>;
 
 const STRIDE: u32 = 2u + D * D + D;
 const MATERIAL: u32 = 8u;
@@ -134,7 +144,9 @@ fn reduce_time_step(
     }
 }
 
-// The step's time step, into dt_min[0].
+// The step's time step (Integrator::step_until): the least, shortened to
+// land the clock on the first of the next stage's time and the limit that
+// it reaches; with the load's decay over each sub-step.
 @compute @workgroup_size(1)
 fn final_time_step() {
     let groups = (step.n + WORKGROUP - 1u) / WORKGROUP;
@@ -142,7 +154,22 @@ fn final_time_step() {
     for (var g = 0u; g < groups; g++) {
         dt = min(dt, dt_min[1u + g]);
     }
-    dt_min[0] = dt;
+    var lands: f64 = -1.0;
+    let times = array<f64, 2>(step.next_stage, step.limit);
+    for (var k = 0u; k < 2u; k++) {
+        let t = times[k];
+        if t > step.time && t - step.time <= dt {
+            dt = t - step.time;
+            lands = t;
+        }
+    }
+    dt = max(dt, 2.2250738585072014e-308);
+    step.dt = dt;
+    step.keep_half = exp_f64(-0.5 * dt / step.load_time);
+    step.keep_full = exp_f64(-dt / step.load_time);
+    result[0] = dt;
+    result[1] = lands;
+    atomicStore(&bad, 4294967295u);
 }
 
 // The first step's normal loads: the walls' push (Integrator::start_loads).
@@ -514,4 +541,10 @@ fn check(@builtin(global_invocation_id) id: vec3<u32>) {
     if !good {
         atomicMin(&bad, i);
     }
+}
+
+// The step's outcome for the host.
+@compute @workgroup_size(1)
+fn finish() {
+    result[2] = f64(atomicLoad(&bad));
 }
