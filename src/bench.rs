@@ -15,7 +15,10 @@
 
 use crate::case::{Case, Setup};
 use crate::files::atomic_write;
+use crate::gpu::Gpu;
+use crate::gpu::step::DeviceIntegrator;
 use crate::integrator::Integrator;
+use crate::run::Device;
 use crate::scene::Scene;
 use crate::simulation::Simulation;
 use crate::space::{InDimension, Real, dispatch};
@@ -44,6 +47,17 @@ pub struct Row {
     pub bytes_per_particle: Real,
     /// Wall seconds per simulated second (the case's own time step).
     pub wall_s_per_simulated_s: Real,
+    /// Where the steps ran: "cpu", or "gpu: " and the adapter.
+    #[serde(default = "cpu")]
+    pub device: String,
+    /// On a GPU: the device memory the run allocated, per particle (moving
+    /// and boundary), bytes.
+    #[serde(default)]
+    pub device_bytes_per_particle: Option<Real>,
+}
+
+fn cpu() -> String {
+    "cpu".into()
 }
 
 /// One benchmark: a case, how many steps, on how many threads.
@@ -57,6 +71,8 @@ pub struct Job {
     pub shuffle: bool,
     /// Reorder the particles by cell as the solver does (off only to measure it).
     pub reorder: bool,
+    /// Where the steps are taken.
+    pub device: Device,
 }
 
 impl Job {
@@ -68,6 +84,7 @@ impl Job {
             threads: 1,
             shuffle: false,
             reorder: true,
+            device: Device::Cpu,
         }
     }
 }
@@ -163,7 +180,9 @@ pub fn bui2008(dx: Real) -> Case {
 }
 
 /// The benchmark set: `quick` runs in well under a minute (for CI).
-pub fn jobs(quick: bool, threads: &[usize]) -> Vec<Job> {
+/// With `device` a GPU, each tank case also runs on it (one host thread),
+/// after its CPU rows.
+pub fn jobs(quick: bool, threads: &[usize], device: Device) -> Vec<Job> {
     let cases = if quick {
         vec![
             Job::new("bui2008 (4 dx)", bui2008(0.005), 100),
@@ -200,6 +219,10 @@ pub fn jobs(quick: bool, threads: &[usize]) -> Vec<Job> {
                 ..case.clone()
             });
         }
+        let tank = matches!(case.case.setup(), Setup::Tank { .. });
+        if device == Device::Gpu && tank && case.reorder {
+            out.push(Job { device, ..case });
+        }
     }
     out
 }
@@ -207,20 +230,26 @@ pub fn jobs(quick: bool, threads: &[usize]) -> Vec<Job> {
 /// `talus bench`: runs every job of the set, each in a process of its own
 /// (`--job`, so that its peak memory is its own), prints the table and,
 /// with `json`, writes the rows.
-pub fn drive(quick: bool, threads: &[usize], json: Option<&Path>) -> anyhow::Result<()> {
+pub fn drive(
+    quick: bool,
+    threads: &[usize],
+    device: Device,
+    json: Option<&Path>,
+) -> anyhow::Result<()> {
     let threads = thread_counts(threads)?;
-    let jobs = jobs(quick, &threads);
+    if device == Device::Gpu {
+        Gpu::open()?;
+    }
+    let jobs = jobs(quick, &threads, device);
     let list = threads.iter().map(|t| t.to_string()).collect::<Vec<_>>();
     let mut rows: Vec<Row> = Vec::new();
     for (k, job) in jobs.iter().enumerate() {
         if std::io::stderr().is_terminal() {
-            eprintln!(
-                "[{}/{}] {} on {} threads",
-                k + 1,
-                jobs.len(),
-                job.label,
-                job.threads
-            );
+            let on = match job.device {
+                Device::Cpu => format!("{} threads", job.threads),
+                Device::Gpu => "the GPU".into(),
+            };
+            eprintln!("[{}/{}] {} on {on}", k + 1, jobs.len(), job.label);
         }
         let mut child = std::process::Command::new(std::env::current_exe()?);
         child.args([
@@ -232,6 +261,9 @@ pub fn drive(quick: bool, threads: &[usize], json: Option<&Path>) -> anyhow::Res
         ]);
         if quick {
             child.arg("--quick");
+        }
+        if device == Device::Gpu {
+            child.args(["--device", "gpu"]);
         }
         let out = child.output().context("starting a benchmark process")?;
         anyhow::ensure!(
@@ -253,10 +285,10 @@ pub fn drive(quick: bool, threads: &[usize], json: Option<&Path>) -> anyhow::Res
 }
 
 /// `talus bench --job K`: runs job K of the set and prints its row as JSON.
-pub fn run_job(quick: bool, threads: &[usize], k: usize) -> anyhow::Result<()> {
-    let jobs = jobs(quick, &thread_counts(threads)?);
+pub fn run_job(quick: bool, threads: &[usize], device: Device, k: usize) -> anyhow::Result<()> {
+    let jobs = jobs(quick, &thread_counts(threads)?, device);
     let job = jobs.get(k).context("--job: no such job")?;
-    println!("{}", serde_json::to_string(&run(job))?);
+    println!("{}", serde_json::to_string(&run(job)?)?);
     Ok(())
 }
 
@@ -277,12 +309,15 @@ fn thread_counts(threads: &[usize]) -> anyhow::Result<Vec<usize>> {
 }
 
 /// Runs one job in its own thread pool.
-pub fn run(job: &Job) -> Row {
+pub fn run(job: &Job) -> anyhow::Result<Row> {
     struct Measure<'a>(&'a Job);
     impl InDimension for Measure<'_> {
-        type Output = Row;
-        fn call<const D: usize>(self) -> Row {
-            measure::<D>(self.0)
+        type Output = anyhow::Result<Row>;
+        fn call<const D: usize>(self) -> Self::Output {
+            match self.0.device {
+                Device::Cpu => Ok(measure::<D>(self.0)),
+                Device::Gpu => measure_on_device::<D>(self.0),
+            }
         }
     }
     let pool = rayon::ThreadPoolBuilder::new()
@@ -327,7 +362,50 @@ fn measure<const D: usize>(job: &Job) -> Row {
         peak_rss_bytes: peak,
         bytes_per_particle: peak as Real / (moving + sim.walls.len()) as Real,
         wall_s_per_simulated_s: wall / simulated,
+        device: "cpu".into(),
+        device_bytes_per_particle: None,
     }
+}
+
+/// `measure` on the GPU: the same case, warm-up and steps, taken by the
+/// device's integrator (the soil stays on the device; the last step's
+/// read-back of three numbers ends the timing).
+fn measure_on_device<const D: usize>(job: &Job) -> anyhow::Result<Row> {
+    let scene = Scene::build(&job.case).expect("the bench's cases build");
+    let mut sim = Simulation::<D>::new(job.case.clone(), scene);
+    disorder(&mut sim, job.shuffle);
+    let neighbours = Integrator::new(&sim).mean_neighbours(&sim);
+    let gpu = Gpu::open()?;
+    let mut device = DeviceIntegrator::new(&gpu, &sim).map_err(anyhow::Error::msg)?;
+    let end = sim.case().time.end;
+    device.step_until(&gpu, &mut sim, end)?; // warm-up: shader compilation, first submission
+    let start_time = sim.time;
+    let start = Instant::now();
+    for _ in 0..job.steps {
+        device.step_until(&gpu, &mut sim, end)?;
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let moving = sim.soil.len();
+    let particles = (moving + sim.walls.len()) as Real;
+    let particle_steps = moving as Real * job.steps as Real;
+    let peak = peak_rss();
+    Ok(Row {
+        case: job.label.clone(),
+        dimension: D,
+        moving,
+        boundary: sim.walls.len(),
+        mean_neighbours: neighbours,
+        threads: 1,
+        steps: job.steps,
+        particle_steps_per_s: particle_steps / wall,
+        pair_interactions_per_s: 2.0 * neighbours * particle_steps / wall,
+        ns_per_particle_step: 1e9 * wall / particle_steps,
+        peak_rss_bytes: peak,
+        bytes_per_particle: peak as Real / particles,
+        wall_s_per_simulated_s: wall / (sim.time - start_time),
+        device: format!("gpu: {}", gpu.name),
+        device_bytes_per_particle: Some(gpu.allocated() as Real / particles),
+    })
 }
 
 /// Moves every soil coordinate by up to +-5 % of dx (seeded, the same in
@@ -393,9 +471,14 @@ pub fn format_table(rows: &[Row]) -> String {
         "wall/sim s"
     );
     for r in rows {
+        let label = if r.device == "cpu" {
+            r.case.clone()
+        } else {
+            format!("{} GPU", r.case)
+        };
         s += &format!(
             "{:<22} {:>3} {:>9} {:>9} {:>7.1} {:>3} {:>6} {:>12.3e} {:>12.3e} {:>10.1} {:>10.1} {:>8.0} {:>11.3e}\n",
-            r.case,
+            label,
             r.dimension,
             r.moving,
             r.boundary,
@@ -410,6 +493,14 @@ pub fn format_table(rows: &[Row]) -> String {
             r.wall_s_per_simulated_s
         );
     }
+    for r in rows.iter().filter(|r| r.device != "cpu") {
+        s += &format!(
+            "{} GPU: {}, {:.0} bytes of device memory per particle\n",
+            r.case,
+            r.device.trim_start_matches("gpu: "),
+            r.device_bytes_per_particle.unwrap_or(Real::NAN)
+        );
+    }
     s + &memory_and_projection(rows)
 }
 
@@ -417,7 +508,10 @@ pub fn format_table(rows: &[Row]) -> String {
 /// moving mass, different terrain), bytes per moving particle (two sizes of
 /// block, less their boundary), and the time of a 360 s Yigong run.
 fn memory_and_projection(rows: &[Row]) -> String {
-    let find = |label: &str| rows.iter().find(|r| r.case == label && r.threads == 1);
+    let find = |label: &str| {
+        rows.iter()
+            .find(|r| r.case == label && r.threads == 1 && r.device == "cpu")
+    };
     let slope = |a: &Row, b: &Row, other: Real, per: usize| {
         (b.peak_rss_bytes as Real - a.peak_rss_bytes as Real - other) / per as Real
     };
@@ -434,10 +528,14 @@ fn memory_and_projection(rows: &[Row]) -> String {
         }
     }
     for r in rows.iter().filter(|r| r.case.starts_with("yigong")) {
+        let on = if r.device == "cpu" {
+            format!("{} threads", r.threads)
+        } else {
+            format!("the GPU ({})", r.device.trim_start_matches("gpu: "))
+        };
         s += &format!(
-            "{} on {} threads: 360 s of flow would take {:.0} min at this time step\n",
+            "{} on {on}: 360 s of flow would take {:.0} min at this time step\n",
             r.case,
-            r.threads,
             360.0 * r.wall_s_per_simulated_s / 60.0
         );
     }

@@ -70,6 +70,9 @@ enum Command {
         /// Thread counts to run each case with (default: 1 and all cores).
         #[arg(long, value_delimiter = ',')]
         threads: Vec<usize>,
+        /// With gpu, each tank case also runs on the GPU, beside its CPU rows.
+        #[arg(long, value_enum, default_value_t = Device::Cpu)]
+        device: Device,
         /// Run only job N of the set and print its row as JSON (each job runs
         /// in a process of its own, so that its peak memory is its own).
         #[arg(long, hide = true)]
@@ -153,6 +156,9 @@ enum Command {
         /// Threads per member (default: the cores over --jobs).
         #[arg(long)]
         threads: Option<usize>,
+        /// Where each member takes its steps (with gpu, each member opens the GPU).
+        #[arg(long, value_enum, default_value_t = Device::Cpu)]
+        device: Device,
         /// Sweep folder (default: out/<case>-sweep).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -297,10 +303,11 @@ fn execute(command: Command) -> anyhow::Result<()> {
             quick,
             json,
             threads,
+            device,
             job,
         } => match job {
-            Some(k) => talus::bench::run_job(quick, &threads, k),
-            None => talus::bench::drive(quick, &threads, json.as_deref()),
+            Some(k) => talus::bench::run_job(quick, &threads, device, k),
+            None => talus::bench::drive(quick, &threads, device, json.as_deref()),
         },
         Command::Validate {
             full,
@@ -366,6 +373,7 @@ fn execute(command: Command) -> anyhow::Result<()> {
             score,
             jobs,
             threads,
+            device,
             out,
             plan,
             collect,
@@ -379,6 +387,7 @@ fn execute(command: Command) -> anyhow::Result<()> {
                 return collected(&dir, observed, score);
             }
             let case = case.expect("clap requires CASE without --collect");
+            let case_path = case.display().to_string();
             let base = Case::load(&case, &set)?;
             let out =
                 out.unwrap_or_else(|| PathBuf::from("out").join(format!("{}-sweep", base.name)));
@@ -391,7 +400,10 @@ fn execute(command: Command) -> anyhow::Result<()> {
                 observed: observed.clone(),
                 score: score.clone(),
             })?;
-            sweep.write(&out)?;
+            if device == Device::Gpu {
+                talus::gpu::check(&base).with_context(|| case_path.clone())?;
+            }
+            sweep.write(&out, device)?;
             println!(
                 "{} members in {} (sweep.json, jobs.txt, a case.toml in each member's folder)",
                 sweep.members.len(),
@@ -405,7 +417,7 @@ fn execute(command: Command) -> anyhow::Result<()> {
             let threads = threads.unwrap_or((cores / jobs).max(1));
             anyhow::ensure!(threads > 0, "--threads: expected a number >= 1");
             on_signal();
-            talus::sweep::run_members(&sweep, &out, jobs, threads, quiet)?;
+            talus::sweep::run_members(&sweep, &out, (jobs, threads, device), quiet)?;
             anyhow::ensure!(
                 !run::INTERRUPTED.load(Ordering::Relaxed),
                 "sweep interrupted; run the same command again to go on"

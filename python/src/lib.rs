@@ -607,19 +607,27 @@ fn resume(py: Python<'_>, dir: PathBuf) -> PyResult<PySimulation> {
 /// text. Ctrl-C stops it at the end of a step (status `interrupted`, then
 /// KeyboardInterrupt).
 #[pyfunction]
-#[pyo3(signature = (case, out, quiet = true))]
-fn run_case(py: Python<'_>, case: &PyCase, out: PathBuf, quiet: bool) -> PyResult<String> {
+#[pyo3(signature = (case, out, quiet = true, device = "cpu"))]
+fn run_case(
+    py: Python<'_>,
+    case: &PyCase,
+    out: PathBuf,
+    quiet: bool,
+    device: &str,
+) -> PyResult<String> {
+    let device = match device {
+        "cpu" => runs::Device::Cpu,
+        "gpu" => runs::Device::Gpu,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "device: expected \"cpu\" or \"gpu\", got {other:?}"
+            )));
+        }
+    };
     let case = case.case.clone();
     let worker = std::thread::spawn(move || {
-        runs::run(
-            case,
-            &RunOptions {
-                out,
-                quiet,
-                device: runs::Device::Cpu,
-            },
-        )
-        .map(|s| serde_json::to_string(&s).expect("a summary serialises"))
+        runs::run(case, &RunOptions { out, quiet, device })
+            .map(|s| serde_json::to_string(&s).expect("a summary serialises"))
     });
     let mut interrupted = None;
     while !worker.is_finished() {

@@ -239,17 +239,19 @@ class Run:
 
 
 def run(case: Union[Case, PathLike], out: PathLike, overrides: Optional[Mapping[str, Any]] = None,
-        quiet: bool = True) -> Run:
+        quiet: bool = True, device: str = "cpu") -> Run:
     """Runs a case as ``talus run`` does, writing every output into ``out``;
-    returns the ``Run``. Ctrl-C stops it at the end of a step (the folder
-    then holds an interrupted run and its checkpoint) and raises
-    KeyboardInterrupt. A run that diverges returns its Run (status
-    ``diverged``, with a diagnosis)."""
+    returns the ``Run``. ``device="gpu"`` takes the steps on the GPU, as
+    ``talus run --device gpu`` (RuntimeError where there is no adapter or
+    the device cannot run the case, before anything is written). Ctrl-C stops it
+    at the end of a step (the folder then holds an interrupted run and its
+    checkpoint) and raises KeyboardInterrupt. A run that diverges returns its
+    Run (status ``diverged``, with a diagnosis)."""
     if not isinstance(case, Case):
         case = Case.load(case, overrides)
     elif overrides:
         raise ValueError("overrides go with a case path; a Case is already loaded")
-    _talus.run_case(case._inner, os.fspath(out), quiet)
+    _talus.run_case(case._inner, os.fspath(out), quiet, device)
     return Run(out)
 
 

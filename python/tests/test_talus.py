@@ -53,6 +53,17 @@ def test_run_is_the_command_lines(tmp_path):
     assert (run.final["kind"] == "soil").sum() == run.summary["particles"]["soil"]
 
 
+def test_run_on_the_gpu_is_the_command_lines(tmp_path):
+    # On the device (Mesa's software one where there is no GPU): the same
+    # bytes as `talus run --device gpu`, and a clear error for a bad name.
+    cli("run", str(BUI), "--quiet", "--device", "gpu", "--out", str(tmp_path / "cli"), *sets(COARSE))
+    run = talus.run(BUI, tmp_path / "py", overrides=COARSE, device="gpu")
+    assert run.summary["device"].startswith("gpu: ")
+    assert (tmp_path / "cli" / "final.csv").read_bytes() == (tmp_path / "py" / "final.csv").read_bytes()
+    with pytest.raises(ValueError, match="device"):
+        talus.run(BUI, tmp_path / "bad", overrides=COARSE, device="tpu")
+
+
 def test_simulation_state_is_the_command_lines(tmp_path):
     # Output only at the end, so that the CLI's steps land where sim.run's do.
     overrides = dict(COARSE, **{"time.output_interval": 0.05})

@@ -41,6 +41,8 @@ pub struct Gpu {
     queue: wgpu::Queue,
     /// The adapter's name and type, for the bench and the run's header.
     pub name: String,
+    /// The bytes of the buffers created so far (the bench's device memory).
+    allocated: std::cell::Cell<u64>,
 }
 
 /// Why no device could be opened.
@@ -90,6 +92,7 @@ impl Gpu {
             device,
             queue,
             name,
+            allocated: std::cell::Cell::new(0),
         })
     }
 
@@ -174,6 +177,7 @@ impl Gpu {
         } else {
             bytes
         };
+        self.count(contents.len() as u64);
         self.device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(label),
@@ -186,14 +190,26 @@ impl Gpu {
 
     /// An uninitialised storage buffer of `len` elements of T.
     fn empty<T: Pod>(&self, label: &str, len: usize) -> wgpu::Buffer {
+        let size = (len.max(1) * size_of::<T>()).next_multiple_of(8) as u64;
+        self.count(size);
         self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
-            size: (len.max(1) * size_of::<T>()).next_multiple_of(8) as u64,
+            size,
             usage: wgpu::BufferUsages::STORAGE
                 | wgpu::BufferUsages::COPY_SRC
                 | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         })
+    }
+
+    fn count(&self, bytes: u64) {
+        self.allocated.set(self.allocated.get() + bytes);
+    }
+
+    /// The bytes of every storage buffer created on the device so far
+    /// (those dropped since included: the bench's runs drop none).
+    pub fn allocated(&self) -> u64 {
+        self.allocated.get()
     }
 
     /// Overwrites the start of `buffer` with `data`.

@@ -17,6 +17,7 @@ pub mod vary;
 use crate::case::Case;
 use crate::compare::observed::ObservedKind;
 use crate::files::atomic_write;
+use crate::run::Device;
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::{Deserialize, Serialize};
@@ -189,9 +190,10 @@ impl Sweep {
             .with_context(|| format!("{}: not a talus sweep", path.display()))
     }
 
-    /// Writes `sweep.json`, every member's `case.toml` and `jobs.txt` into
-    /// `dir`; a folder that holds another sweep is refused.
-    pub fn write(&self, dir: &Path) -> anyhow::Result<()> {
+    /// Writes `sweep.json`, every member's `case.toml` and `jobs.txt` (its
+    /// lines on `device`) into `dir`; a folder that holds another sweep is
+    /// refused.
+    pub fn write(&self, dir: &Path, device: Device) -> anyhow::Result<()> {
         if dir.join("sweep.json").is_file() {
             let old = Sweep::read(dir)?;
             if (&old.case, &old.set, &old.keys, &old.members)
@@ -229,15 +231,22 @@ impl Sweep {
             );
             atomic_write(&folder.join("case.toml"), |w| w.write_all(text.as_bytes()))?;
             jobs += &format!(
-                "{} run {} --out {} --quiet\n",
+                "{} run {} --out {} --quiet{}\n",
                 exe.display(),
                 folder.join("case.toml").display(),
-                folder.display()
+                folder.display(),
+                device_arg(device).map_or(String::new(), |a| format!(" {}", a.join(" ")))
             );
         }
         atomic_write(&dir.join("jobs.txt"), |w| w.write_all(jobs.as_bytes()))?;
         Ok(())
     }
+}
+
+/// The arguments that put a member's run on `device` (none for the CPU,
+/// the default).
+fn device_arg(device: Device) -> Option<[&'static str; 2]> {
+    (device == Device::Gpu).then_some(["--device", "gpu"])
 }
 
 /// How far a member's run folder has got.
@@ -265,13 +274,12 @@ pub fn progress(dir: &Path) -> Progress {
 
 /// Runs every member of the plan in `dir` that has not ended, `jobs` at a
 /// time, each a child `talus run` (or `talus resume`) with `threads`
-/// threads, its output in the member's `log.txt`. Stops launching members
-/// once interrupted.
+/// threads on `device`, its output in the member's `log.txt`. Stops
+/// launching members once interrupted.
 pub fn run_members(
     plan: &Sweep,
     dir: &Path,
-    jobs: usize,
-    threads: usize,
+    (jobs, threads, device): (usize, usize, Device),
     quiet: bool,
 ) -> anyhow::Result<()> {
     let exe = std::env::current_exe().context("cannot find the talus executable")?;
@@ -302,7 +310,7 @@ pub fn run_members(
                     }
                     let k = next.fetch_add(1, Ordering::Relaxed);
                     let Some(m) = todo.get(k) else { break };
-                    if let Err(e) = run_member(&exe, &dir.join(&m.name), threads) {
+                    if let Err(e) = run_member(&exe, &dir.join(&m.name), threads, device) {
                         errors
                             .lock()
                             .expect("not poisoned")
@@ -326,7 +334,7 @@ pub fn run_members(
 }
 
 /// Runs (or resumes) one member in its folder; its output goes to `log.txt`.
-fn run_member(exe: &Path, folder: &Path, threads: usize) -> anyhow::Result<()> {
+fn run_member(exe: &Path, folder: &Path, threads: usize, device: Device) -> anyhow::Result<()> {
     let log = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
@@ -343,6 +351,7 @@ fn run_member(exe: &Path, folder: &Path, threads: usize) -> anyhow::Result<()> {
     };
     command
         .args(["--quiet", "--threads", &threads.to_string()])
+        .args(device_arg(device).into_iter().flatten())
         .stdout(log.try_clone()?)
         .stderr(log);
     // A member that ends diverged or interrupted has its status in its
