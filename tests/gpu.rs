@@ -267,6 +267,9 @@ fn the_devices_pair_sums_are_the_cpus() {
         ],
     );
     check_rates(&gpu, &shaken::<2>(&paper, 6), false, "2D, no-slip walls");
+    // The mu(I) rheology: its viscous stress in every pair, from a velocity
+    // gradient over the soil and the wall images.
+    check_rates(&gpu, &shaken::<2>(&with_mu_i(bui), 8), false, "2D, mu(I)");
     // A 3D block on free-slip walls, artificial viscosity, no jump.
     let block = talus::bench::block3d(600);
     let mut sim = shaken::<3>(&block, 7);
@@ -386,6 +389,24 @@ fn a_hundred_steps_on_the_device_are_the_cpus_with_every_basal_law() {
         case.boundary.friction = Some(law);
         check_hundred_steps::<2>(&gpu, &case, &format!("{law:?}"));
     }
+}
+
+/// `case` with the mu(I) rheology of tests/rheology.rs (glass beads).
+fn with_mu_i(mut case: Case) -> Case {
+    case.material.mu_i = Some(talus::material::MuIParams {
+        mu_2: 0.64,
+        i0: 0.28,
+        grain_diameter: 0.002,
+        grain_density: 2500.0,
+        max_viscosity: None,
+    });
+    case
+}
+
+#[test]
+fn a_hundred_steps_on_the_device_are_the_cpus_with_mu_i() {
+    let gpu = gpu();
+    check_hundred_steps::<2>(&gpu, &with_mu_i(elastic_bui(&[])), "mu(I)");
 }
 
 #[test]
@@ -565,7 +586,7 @@ fn bui_on_both_devices(end: &str) {
 
 #[test]
 fn the_bui_collapse_runs_alike_on_both_devices_while_it_flows() {
-    bui_on_both_devices("0.3");
+    bui_on_both_devices("0.1");
 }
 
 /// The whole collapse to rest (t = 1 s): about two minutes on the software

@@ -13,6 +13,7 @@ use crate::boundary::friction::Contact;
 use crate::boundary::{WallCondition, WallPressure, Walls};
 use crate::dissipation::{MaterialPairs, RiemannPairs, Viscosity};
 use crate::kernel::KernelKind;
+use crate::material::DruckerPrager;
 use crate::particles::{Soil, State};
 use crate::physics::{Model, Rate};
 use crate::space::{Matrix, Sym3, Vector};
@@ -40,7 +41,7 @@ struct Constants {
     wall_viscosity: u32,
     basal_share: u32,
     friction: u32,
-    pad: u32,
+    mu_i: u32,
     support2: f64,
     inv_w_dx: f64,
     art_epsilon: f64,
@@ -86,7 +87,7 @@ impl Constants {
             wall_viscosity: d.wall_viscosity as u32,
             basal_share: model.basal_share as u32,
             friction: friction as u32,
-            pad: 0,
+            mu_i: model.materials.iter().any(|m| m.mu_i.is_some()) as u32,
             support2: model.kernel.support().powi(2),
             inv_w_dx: model.inv_w_dx,
             art_epsilon: model.artificial_stress.epsilon,
@@ -204,6 +205,12 @@ pub struct DeviceRates<const D: usize> {
     has_art: wgpu::Buffer,
     pub(crate) rate: wgpu::Buffer,
     pub(crate) contact: wgpu::Buffer,
+    rheology: wgpu::Buffer,
+    gradient: wgpu::Buffer,
+    /// mu(I): each particle's viscous stress and kinematic viscosity.
+    pub(crate) viscous: wgpu::Buffer,
+    /// Whether a material has the mu(I) rheology (its passes run).
+    pub(crate) mu_i: bool,
     /// The number of soil particles.
     n: usize,
 }
@@ -219,9 +226,6 @@ impl<const D: usize> DeviceRates<D> {
         walls: &Walls<D>,
         (n, friction): (usize, bool),
     ) -> Result<Self, String> {
-        if model.materials.iter().any(|m| m.mu_i.is_some()) {
-            return Err("the mu(I) rheology".into());
-        }
         let pairs = MaterialPairs::of::<D>(model);
         let src = source::<D>(include_str!("shaders/rates.wgsl"));
         let support = model.kernel.support();
@@ -239,7 +243,7 @@ impl<const D: usize> DeviceRates<D> {
         wall_cells.build(gpu, &walls_x);
         let constants = Constants::of(model, &pairs, walls, friction);
         Ok(Self {
-            passes: gpu.passes(&src, &["artificial", "sums"], 22),
+            passes: gpu.passes(&src, &PASSES, 25),
             cells: DeviceCells::new(gpu, bounds, support, n)?,
             walls: DeviceWalls {
                 cells: wall_cells,
@@ -254,6 +258,10 @@ impl<const D: usize> DeviceRates<D> {
             has_art: gpu.empty::<u32>("has art", n),
             rate: gpu.empty::<f64>("rate", n * stride(D)),
             contact: gpu.empty::<f64>("contact", n * (D + 1)),
+            rheology: gpu.buffer("rheology", &rheology_table(model.materials)),
+            gradient: gpu.empty::<f64>("velocity gradient", n * D * D),
+            viscous: gpu.empty::<f64>("viscous stress", n * (D * D + 1)),
+            mu_i: constants.mu_i == 1,
             n,
         })
     }
@@ -261,6 +269,7 @@ impl<const D: usize> DeviceRates<D> {
     /// The materials' pair constants again (a stage has changed a material).
     pub(crate) fn set_materials(&self, gpu: &Gpu, model: &Model<'_, D>) {
         gpu.write(&self.pairs, &pair_table(&MaterialPairs::of::<D>(model)));
+        gpu.write(&self.rheology, &rheology_table(model.materials));
     }
 
     /// Records into `encoder` the passes that evaluate the rates (and
@@ -299,10 +308,15 @@ impl<const D: usize> DeviceRates<D> {
                 &w.cells.start,
                 &w.cells.sorted,
                 &self.contact,
+                &self.rheology,
+                &self.gradient,
+                &self.viscous,
             ],
         );
-        for pipeline in &self.passes.pipelines {
-            Gpu::dispatch(encoder, pipeline, &group, self.n as u32);
+        for (pass, pipeline) in PASSES.iter().zip(&self.passes.pipelines) {
+            if self.mu_i || !MU_I_PASSES.contains(pass) {
+                Gpu::dispatch(encoder, pipeline, &group, self.n as u32);
+            }
         }
     }
 
@@ -349,6 +363,27 @@ impl<const D: usize> DeviceRates<D> {
         gpu.submit(encoder);
         self.read(gpu)
     }
+}
+
+/// The passes of an evaluation, in order (`shaders/rates.wgsl`).
+const PASSES: [&str; 4] = ["artificial", "velocity_gradient", "viscous_stress", "sums"];
+
+/// The passes only the mu(I) rheology needs.
+const MU_I_PASSES: [&str; 2] = ["velocity_gradient", "viscous_stress"];
+
+/// The mu(I) rheology of each material as the shaders read it: whether it
+/// has one, then `material::MuI`'s constants.
+fn rheology_table(materials: &[DruckerPrager]) -> Vec<f64> {
+    materials
+        .iter()
+        .flat_map(|m| match m.mu_i {
+            None => [0.0; 8],
+            Some(r) => {
+                let (d, rho_s) = (r.grain_diameter, r.grain_density);
+                [1.0, r.mu_s, r.mu_2, r.i0, d, rho_s, r.max_viscosity, 0.0]
+            }
+        })
+        .collect()
 }
 
 /// The pair constants as the shaders read them: the viscosity constant and

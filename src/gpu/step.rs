@@ -31,7 +31,8 @@ struct Constants {
     relax_isolated: u32,
     tank: u32,
     catch: [u32; 3],
-    pad: [u32; 2],
+    mu_i: u32,
+    pad: u32,
     dt: f64,
     keep_half: f64,
     keep_full: f64,
@@ -49,6 +50,7 @@ struct Constants {
     cfl: f64,
     force_factor: f64,
     viscous_dt: f64,
+    nu_constant: f64,
     lo: [f64; 3],
     hi: [f64; 3],
 }
@@ -98,8 +100,6 @@ pub fn missing<const D: usize>(sim: &Simulation<D>) -> Option<&'static str> {
         Some("field cases (the terrain contact)")
     } else if params.period.is_some() {
         Some("a periodic x")
-    } else if sim.materials.iter().any(|m| m.mu_i.is_some()) {
-        Some("the mu(I) rheology")
     } else if sim.materials.iter().any(|m| m.friction_law.is_some()) {
         Some("a velocity-weakening material friction (material.friction_law)")
     } else {
@@ -205,6 +205,8 @@ impl<const D: usize> DeviceIntegrator<D> {
             cfl: params.cfl,
             force_factor: params.force_factor,
             viscous_dt: 0.125 * h * h / nu,
+            nu_constant: nu,
+            mu_i: rates.mu_i as u32,
             load_time: params.load_time,
             ..Default::default()
         };
@@ -223,7 +225,7 @@ impl<const D: usize> DeviceIntegrator<D> {
         let groups = (n as u32).div_ceil(super::WORKGROUP) as usize;
         Ok(Self {
             rates,
-            passes: gpu.passes(&src, &PASSES, 21),
+            passes: gpu.passes(&src, &PASSES, 22),
             constants,
             constants_buffer: gpu.buffer("step", &[constants]),
             materials: gpu.buffer("materials", &material_table(&sim.materials)),
@@ -271,6 +273,7 @@ impl<const D: usize> DeviceIntegrator<D> {
                 &self.dt[1],
                 &self.bad,
                 &self.result,
+                &self.rates.viscous,
             ],
         )
     }

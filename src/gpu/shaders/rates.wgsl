@@ -22,7 +22,8 @@ struct Model {
     basal_share: u32,
     // 1: the case has friction walls: their push is wanted.
     friction: u32,
-    pad: u32,
+    // 1: a material has the mu(I) rheology (its viscous stress is summed).
+    mu_i: u32,
     support2: f64,
     inv_w_dx: f64,
     art_epsilon: f64,
@@ -68,6 +69,13 @@ struct Model {
 // What the friction walls do to each particle: the push N n and the basal
 // share (boundary::friction::Contact), D + 1 values.
 @group(0) @binding(21) var<storage, read_write> contact: array<f64>;
+// Per material, the mu(I) rheology (material::MuI): whether it has one,
+// mu_s, mu_2, I0, the grain diameter and density, the viscosity's cap, 0.
+@group(0) @binding(22) var<storage, read_write> rheology: array<f64>;
+// mu(I): each particle's velocity gradient (D x D, row-major), then its
+// viscous stress (D x D) and kinematic viscosity eta/rho.
+@group(0) @binding(23) var<storage, read_write> gradient: array<f64>;
+@group(0) @binding(24) var<storage, read_write> viscous: array<f64>;
 
 const STRIDE: u32 = 2u + D * D + D;
 const NO_SLIP: u32 = 0u;
@@ -150,6 +158,47 @@ fn sym_index(r: u32, c: u32) -> u32 {
 // The in-plane stress entry (r, c) of particle i.
 fn stress(i: u32, r: u32, c: u32) -> f64 {
     return sigma[i * 6u + sym_index(r, c)];
+}
+
+// The in-plane stress particle i shows its neighbours: with mu(I) its
+// viscous stress added (physics::Model::add_viscous_stress).
+fn side_stress(i: u32, r: u32, c: u32) -> f64 {
+    if model.mu_i == 1u {
+        return stress(i, r, c) + viscous[i * (D * D + 1u) + r * D + c];
+    }
+    return stress(i, r, c);
+}
+
+// The mirror M = I - 2 n n^T of a wall normal n (D x D, row-major).
+fn mirror(n: array<f64, 3>) -> array<f64, 9> {
+    var m: array<f64, 9>;
+    for (var r = 0u; r < D; r++) {
+        for (var c = 0u; c < D; c++) {
+            m[r * D + c] = select(f64(0.0), f64(1.0), r == c) - n[r] * n[c] * 2.0;
+        }
+    }
+    return m;
+}
+
+// The velocity of particle i's image across a wall particle of `condition`
+// and normal n: reversed (no slip) or mirrored (boundary::images).
+fn image_velocity(vi: array<f64, 3>, n: array<f64, 3>, condition: u32) -> array<f64, 3> {
+    var vj: array<f64, 3>;
+    if condition == NO_SLIP {
+        for (var a = 0u; a < D; a++) {
+            vj[a] = -vi[a];
+        }
+        return vj;
+    }
+    let m = mirror(n);
+    for (var r = 0u; r < D; r++) {
+        var s = m[r * D] * vi[0];
+        for (var c = 1u; c < D; c++) {
+            s = s + m[r * D + c] * vi[c];
+        }
+        vj[r] = s;
+    }
+    return vj;
 }
 
 // Whether every eigenvalue of the in-plane stress is <= 0 by Gershgorin
@@ -256,6 +305,149 @@ fn artificial(@builtin(global_invocation_id) id: vec3<u32>) {
     has_art[i] = select(0u, 1u, any);
 }
 
+// mu(I): particle i's velocity gradient over its soil neighbours and the
+// images of its wall neighbours, L_i = -sum_j V_j v_ij (x) grad_i W_ij
+// (physics::Model::add_viscous_stress, its GradientSum).
+@compute @workgroup_size(WORKGROUP)
+fn velocity_gradient(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x >= grid.n {
+        return;
+    }
+    let i = sorted[id.x];
+    var xi: array<f64, 3>;
+    var vi: array<f64, 3>;
+    for (var a = 0u; a < D; a++) {
+        xi[a] = x[i * D + a];
+        vi[a] = v[i * D + a];
+    }
+    var grad_v: array<f64, 9>;
+    let b = block_around(i, grid);
+    var cell = b.lo;
+    loop {
+        let l = linear(cell, grid);
+        for (var k = start[l]; k < start[l + 1u]; k++) {
+            let j = sorted[k];
+            var xij: array<f64, 3>;
+            var r2: f64 = 0.0;
+            for (var a = 0u; a < D; a++) {
+                xij[a] = xi[a] - x[j * D + a];
+                r2 = r2 + xij[a] * xij[a];
+            }
+            if !(r2 < model.support2 && r2 > 0.0) {
+                continue;
+            }
+            let r = sqrt(r2);
+            let dw = kernel_dw(model.kernel, r);
+            let volume_j = mass[j] / rho[j];
+            for (var a = 0u; a < D; a++) {
+                let vij = vi[a] - v[j * D + a];
+                for (var c = 0u; c < D; c++) {
+                    grad_v[a * D + c] = grad_v[a * D + c] + (-(vij * volume_j)) * (xij[c] * (dw / r));
+                }
+            }
+        }
+        if !next_cell(&cell, b) {
+            break;
+        }
+    }
+    let wb = block_around(i, wall_grid);
+    var wcell = wb.lo;
+    loop {
+        if wb.empty || wall_grid.n == 0u {
+            break;
+        }
+        let l = linear(wcell, wall_grid);
+        for (var k = wall_start[l]; k < wall_start[l + 1u]; k++) {
+            let w = wall_sorted[k];
+            var xij: array<f64, 3>;
+            var n: array<f64, 3>;
+            var r2: f64 = 0.0;
+            for (var a = 0u; a < D; a++) {
+                xij[a] = xi[a] - wall_x[w * D + a];
+                r2 = r2 + xij[a] * xij[a];
+                n[a] = wall_normal[w * D + a];
+            }
+            if !(r2 < model.support2 && r2 > 0.0) {
+                continue;
+            }
+            let vj = image_velocity(vi, n, wall_condition[w]);
+            let r = sqrt(r2);
+            let dw = kernel_dw(model.kernel, r);
+            for (var a = 0u; a < D; a++) {
+                let vij = vi[a] - vj[a];
+                for (var c = 0u; c < D; c++) {
+                    grad_v[a * D + c] = grad_v[a * D + c] + (-(vij * model.wall_volume)) * (xij[c] * (dw / r));
+                }
+            }
+        }
+        if !next_cell(&wcell, wb) {
+            break;
+        }
+    }
+    for (var c = 0u; c < D * D; c++) {
+        gradient[i * D * D + c] = grad_v[c];
+    }
+}
+
+// mu(I): particle i's viscous stress 2 eta D' and eta/rho
+// (material::MuI::viscous_stress), zero without compression or rheology.
+@compute @workgroup_size(WORKGROUP)
+fn viscous_stress(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if i >= grid.n {
+        return;
+    }
+    let out = i * (D * D + 1u);
+    for (var c = 0u; c <= D * D; c++) {
+        viscous[out + c] = 0.0;
+    }
+    let m = material[i] * 8u;
+    let p = -(sigma[i * 6u] + sigma[i * 6u + 1u] + sigma[i * 6u + 2u]) / 3.0;
+    if rheology[m] == 0.0 || p <= 0.0 {
+        return;
+    }
+    let mu_s = rheology[m + 1u];
+    let mu_2 = rheology[m + 2u];
+    let i0 = rheology[m + 3u];
+    let d = rheology[m + 4u];
+    let rho_s = rheology[m + 5u];
+    let cap = rheology[m + 6u];
+    var l: array<f64, 9>;
+    for (var r = 0u; r < D; r++) {
+        for (var c = 0u; c < D; c++) {
+            l[r * 3u + c] = gradient[i * D * D + r * D + c];
+        }
+    }
+    var dev: array<f64, 9>;
+    for (var r = 0u; r < 3u; r++) {
+        for (var c = 0u; c < 3u; c++) {
+            dev[r * 3u + c] = (l[r * 3u + c] + l[c * 3u + r]) * 0.5;
+        }
+    }
+    let tr = dev[0] + dev[4] + dev[8];
+    var dd: f64 = 0.0;
+    for (var c = 0u; c < 3u; c++) {
+        dev[c * 4u] = dev[c * 4u] - tr / 3.0;
+    }
+    for (var c = 0u; c < 3u; c++) {
+        for (var r = 0u; r < 3u; r++) {
+            dd = dd + dev[r * 3u + c] * dev[r * 3u + c];
+        }
+    }
+    let rate = sqrt(2.0 * dd);
+    var inertial: f64 = 0.0;
+    if p > 0.0 && rate > 0.0 {
+        inertial = rate * d * sqrt(rho_s / p);
+    }
+    let eta = min((mu_2 - mu_s) * d * sqrt(rho_s * p) / (inertial + i0), cap);
+    for (var r = 0u; r < D; r++) {
+        for (var c = 0u; c < D; c++) {
+            viscous[out + r * D + c] = dev[r * 3u + c] * (2.0 * eta);
+        }
+    }
+    viscous[out + D * D] = eta / rho[i];
+}
+
 // Particle i's sums over its soil neighbours j (0 < r_ij < 2h), then over
 // the images of its wall neighbours (physics::Model::rates):
 // drho_i/dt = sum_j m_j v_ij . grad_i W_ij,
@@ -279,7 +471,7 @@ fn sums(@builtin(global_invocation_id) id: vec3<u32>) {
         xi[a] = x[i * D + a];
         vi[a] = v[i * D + a];
         for (var c = 0u; c < D; c++) {
-            si[a * D + c] = stress(i, a, c);
+            si[a * D + c] = side_stress(i, a, c);
             ri[a * D + c] = art[i * D * D + a * D + c];
         }
     }
@@ -334,9 +526,9 @@ fn sums(@builtin(global_invocation_id) id: vec3<u32>) {
             let m_j = rho_j * volume_j;
             var dot: f64 = 0.0;
             for (var a = 0u; a < D; a++) {
-                var f = (si[a * D] + stress(j, a, 0u)) * grad[0];
+                var f = (si[a * D] + side_stress(j, a, 0u)) * grad[0];
                 for (var c = 1u; c < D; c++) {
-                    f = f + (si[a * D + c] + stress(j, a, c)) * grad[c];
+                    f = f + (si[a * D + c] + side_stress(j, a, c)) * grad[c];
                 }
                 f = f * inv_rho2 - grad[a] * pi;
                 if art_pair {
@@ -390,32 +582,16 @@ fn sums(@builtin(global_invocation_id) id: vec3<u32>) {
                 continue;
             }
             let condition = wall_condition[w];
-            var vj: array<f64, 3>;
+            let vj = image_velocity(vi, n, condition);
             var sj = si;
             var rj = ri;
-            if condition == NO_SLIP {
-                for (var a = 0u; a < D; a++) {
-                    vj[a] = -vi[a];
-                }
-            } else {
+            if condition != NO_SLIP {
                 if condition == FRICTION {
                     for (var a = 0u; a < D; a++) {
                         friction_normal[a] = friction_normal[a] + n[a];
                     }
                 }
-                var m: array<f64, 9>;
-                for (var r = 0u; r < D; r++) {
-                    for (var c = 0u; c < D; c++) {
-                        m[r * D + c] = select(f64(0.0), f64(1.0), r == c) - n[r] * n[c] * 2.0;
-                    }
-                }
-                for (var r = 0u; r < D; r++) {
-                    var s = m[r * D] * vi[0];
-                    for (var c = 1u; c < D; c++) {
-                        s = s + m[r * D + c] * vi[c];
-                    }
-                    vj[r] = s;
-                }
+                let m = mirror(n);
                 let full = triple(m, si, m);
                 for (var r = 0u; r < D; r++) {
                     for (var c = 0u; c < D; c++) {

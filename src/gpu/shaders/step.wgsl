@@ -19,8 +19,9 @@ struct Step {
     catch0: u32,
     catch1: u32,
     catch2: u32,
-    pad0: u32,
-    pad1: u32,
+    // 1: the mu(I) rheology's viscosities bound the time step.
+    mu_i: u32,
+    pad: u32,
     // The step dt, and exp(-dt'/T) of each sub-step dt' (half, full), as
     // final_time_step sets them.
     dt: f64,
@@ -43,8 +44,10 @@ struct Step {
     dx: f64,
     cfl: f64,
     force_factor: f64,
-    // 0.125 h^2 / nu_max, or infinity.
+    // 0.125 h^2 / nu_max of the constant viscosities, or infinity, and that
+    // nu_max.
     viscous_dt: f64,
+    nu_constant: f64,
     lo: array<f64, 3>,
     hi: array<f64, 3>,
 }
@@ -77,6 +80,8 @@ struct Step {
 // What the host reads back: dt, the time the clock lands on (-1: none),
 // the first bad particle.
 @group(0) @binding(20) var<storage, read_write> result: array<f64, 3>;
+// mu(I): each particle's viscous stress and kinematic viscosity (gpu::rates).
+@group(0) @binding(21) var<storage, read_write> viscous: array<f64>;
 
 const STRIDE: u32 = 2u + D * D + D;
 const MATERIAL: u32 = 8u;
@@ -97,7 +102,9 @@ fn acc_of(i: u32) -> array<f64, 3> {
     return acc;
 }
 
-// dt_i = min(C h/(c_s + |v_i|), C_f sqrt(h/|a_i|)) (Integrator::stable_dt).
+// dt_i = min(C h/(c_s + |v_i|), C_f sqrt(h/|a_i|)), with mu(I) also
+// 0.125 h^2/(nu_i + nu_max), whose least is the CPU's 0.125 h^2/(max nu_i +
+// nu_max) (Integrator::stable_dt): rounding keeps the order.
 @compute @workgroup_size(WORKGROUP)
 fn time_step(@builtin(global_invocation_id) id: vec3<u32>) {
     let i = id.x;
@@ -114,6 +121,10 @@ fn time_step(@builtin(global_invocation_id) id: vec3<u32>) {
     var dt = by_speed;
     if acc > 0.0 {
         dt = min(dt, step.force_factor * sqrt(step.h / acc));
+    }
+    if step.mu_i == 1u {
+        let nu = viscous[i * (D * D + 1u) + D * D];
+        dt = min(dt, 0.125 * step.h * step.h / (nu + step.nu_constant));
     }
     dt_part[i] = dt;
 }
