@@ -64,7 +64,7 @@ fn check_order<const D: usize>(gpu: &Gpu, points: &[Vec<Real>]) {
     let (lo, hi, radius) = (Vector::<D>::zeros(), Vector::<D>::repeat(0.3), 0.024);
     let mut cpu = CellList::new(lo, hi, radius);
     cpu.build(&x);
-    let device = DeviceCells::new(gpu, (lo, hi), radius, x.len()).unwrap();
+    let device = DeviceCells::new(gpu, (lo, hi), (radius, None), x.len()).unwrap();
     let flat = |x: &[Vector<D>]| -> Vec<f64> { x.iter().flat_map(|p| p.iter().copied()).collect() };
     device.build(gpu, &gpu.buffer("x", &flat(&x)));
     assert_eq!(device.order(gpu), cpu.order(), "{D}D order");
@@ -75,6 +75,12 @@ fn check_order<const D: usize>(gpu: &Gpu, points: &[Vec<Real>]) {
     device.build(gpu, &gpu.buffer("x", &flat(&moved)));
     assert_eq!(device.order(gpu), cpu.order(), "{D}D order, rebuilt");
     assert_eq!(device.rank(gpu), cpu.rank(), "{D}D rank, rebuilt");
+    // Periodic along x over 0.29 m (cells that do not divide the box).
+    let mut cpu = CellList::new(lo, hi, radius).periodic_along_x(0.29, radius);
+    cpu.build(&x);
+    let device = DeviceCells::new(gpu, (lo, hi), (radius, Some(0.29)), x.len()).unwrap();
+    device.build(gpu, &gpu.buffer("x", &flat(&x)));
+    assert_eq!(device.order(gpu), cpu.order(), "{D}D order, periodic");
 }
 
 /// A case's soil shaken out of its lattice, with random velocities,
@@ -176,7 +182,9 @@ fn check_rates<const D: usize>(gpu: &Gpu, sim: &Simulation<D>, no_walls: bool, w
     let (expected, expected_contacts) = cpu_rates(sim, &walls, friction);
     let model = Integrator::model(&Parameters::of(sim.case()), sim);
     let n = sim.soil.len();
-    let device = DeviceRates::new(gpu, &model, (sim.lo, sim.hi), &walls, (n, friction)).unwrap();
+    let period = sim.case().period();
+    let device =
+        DeviceRates::new(gpu, &model, (sim.lo, sim.hi), &walls, (n, friction, period)).unwrap();
     let (got, contacts) = device.rates(gpu, &sim.soil, &sim.soil.state);
     for (i, (g, e)) in got.iter().zip(&expected).enumerate() {
         assert_eq!(
@@ -401,6 +409,29 @@ fn with_mu_i(mut case: Case) -> Case {
         max_viscosity: None,
     });
     case
+}
+
+/// The slab of tests/friction.rs: 20 mm of the cohesive test material on a
+/// periodic floor tilted 20 degrees, sliding on Coulomb friction 0.2.
+#[test]
+fn a_hundred_steps_on_the_device_are_the_cpus_along_a_periodic_x() {
+    let gpu = gpu();
+    let slab = common::case(
+        common::COLUMN_2D,
+        &[
+            "resolution.dx=0.0025",
+            "domain.length=0.05",
+            "domain.periodic=true",
+            "column.height=0.02",
+            "material.cohesion=1.0e5",
+            "numerics.slope_angle=20",
+            "boundary.condition=\"friction\"",
+            "boundary.friction.law=\"coulomb\"",
+            "boundary.friction.mu=0.2",
+        ],
+    );
+    // Started at 1 m/s: in 100 steps particles cross the period's ends.
+    check_hundred_steps::<2>(&gpu, &slab, "periodic slab");
 }
 
 #[test]

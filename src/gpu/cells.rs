@@ -24,9 +24,10 @@ pub(super) struct Grid {
     pub dims: [u32; 3],
     pub first: [u32; 3],
     pub extent: [u32; 3],
-    pub pad: u32,
+    pub periodic: u32,
     pub origin: [f64; 3],
     pub inv_cell: [f64; 3],
+    pub period: f64,
 }
 
 /// The most cells the device's grid may have (its count, start and block
@@ -61,12 +62,13 @@ pub struct DeviceCells<const D: usize> {
 
 impl<const D: usize> DeviceCells<D> {
     /// The device's cell list of `n` particles over `[lo, hi]` finding the
-    /// particles within `radius` (`CellList::new`); an error where the box
-    /// has more cells than the device's grid may.
+    /// particles within `radius` (`CellList::new`), periodic along x over
+    /// `period` where given (`CellList::periodic_along_x`); an error where
+    /// the box has more cells than the device's grid may.
     pub fn new(
         gpu: &Gpu,
         (lo, hi): (Vector<D>, Vector<D>),
-        radius: Real,
+        (radius, period): (Real, Option<Real>),
         n: usize,
     ) -> Result<Self, String> {
         let cell_size = radius / REACH as Real;
@@ -82,6 +84,16 @@ impl<const D: usize> DeviceCells<D> {
             grid.extent[a] = grid.dims[a];
             grid.origin[a] = lo[a];
             grid.inv_cell[a] = 1.0 / cell_size;
+        }
+        if let Some(length) = period {
+            let along = (length / cell_size).floor() as u32;
+            grid.dims[0] = along;
+            grid.extent[0] = along;
+            grid.inv_cell[0] = along as Real / length;
+            grid.periodic = 1;
+            grid.period = along as Real / grid.inv_cell[0];
+        }
+        for a in 0..D {
             cells = cells.saturating_mul(grid.dims[a] as usize);
         }
         if cells > MAX_CELLS {

@@ -11,8 +11,8 @@
 //! (`cells::DeviceCells`, the CPU's order exactly) and the soil pair sums
 //! (`rates::DeviceRates`) with the wall images, and the whole step of a
 //! tank case (`step::DeviceIntegrator`): `talus run --device gpu`. Field
-//! cases (the terrain contact, the hazard maps), a periodic x and a
-//! velocity-weakening material friction are CPU only so far
+//! cases (the terrain contact, the hazard maps) and a velocity-weakening
+//! material friction are CPU only so far
 //! (`step::missing` says which a case needs).
 //!
 //! Without a GPU, the software Vulkan device of Mesa (lavapipe; Debian's

@@ -16,7 +16,7 @@ use crate::kernel::KernelKind;
 use crate::material::DruckerPrager;
 use crate::particles::{Soil, State};
 use crate::physics::{Model, Rate};
-use crate::space::{Matrix, Sym3, Vector};
+use crate::space::{Matrix, Real, Sym3, Vector};
 
 /// The kernel as the shaders read it (`Kernel` of `shaders/common.wgsl`).
 #[repr(C)]
@@ -218,13 +218,14 @@ pub struct DeviceRates<const D: usize> {
 impl<const D: usize> DeviceRates<D> {
     /// The device's pair sums of `model` over `n` particles in the box
     /// `bounds` beside `walls`, with `friction` the friction walls'
-    /// contacts; an error names what of `model` the device does not have.
+    /// contacts, periodic along x over `period` where given; an error
+    /// names what the device cannot hold.
     pub fn new(
         gpu: &Gpu,
         model: &Model<'_, D>,
         bounds: (Vector<D>, Vector<D>),
         walls: &Walls<D>,
-        (n, friction): (usize, bool),
+        (n, friction, period): (usize, bool, Option<Real>),
     ) -> Result<Self, String> {
         let pairs = MaterialPairs::of::<D>(model);
         let src = source::<D>(include_str!("shaders/rates.wgsl"));
@@ -239,12 +240,12 @@ impl<const D: usize> DeviceRates<D> {
             })
             .collect();
         let walls_x = gpu.buffer("wall x", &flat(&walls.x));
-        let wall_cells = DeviceCells::new(gpu, bounds, support, walls.len())?;
+        let wall_cells = DeviceCells::new(gpu, bounds, (support, period), walls.len())?;
         wall_cells.build(gpu, &walls_x);
         let constants = Constants::of(model, &pairs, walls, friction);
         Ok(Self {
             passes: gpu.passes(&src, &PASSES, 25),
-            cells: DeviceCells::new(gpu, bounds, support, n)?,
+            cells: DeviceCells::new(gpu, bounds, (support, period), n)?,
             walls: DeviceWalls {
                 cells: wall_cells,
                 x: walls_x,

@@ -32,7 +32,7 @@ struct Constants {
     tank: u32,
     catch: [u32; 3],
     mu_i: u32,
-    pad: u32,
+    periodic: u32,
     dt: f64,
     keep_half: f64,
     keep_full: f64,
@@ -51,6 +51,7 @@ struct Constants {
     force_factor: f64,
     viscous_dt: f64,
     nu_constant: f64,
+    period: f64,
     lo: [f64; 3],
     hi: [f64; 3],
 }
@@ -95,11 +96,8 @@ fn material_table(materials: &[DruckerPrager]) -> Vec<f64> {
 
 /// What of a simulation the device does not have yet, if anything.
 pub fn missing<const D: usize>(sim: &Simulation<D>) -> Option<&'static str> {
-    let params = Parameters::<D>::of(sim.case());
     if sim.site.is_some() {
         Some("field cases (the terrain contact)")
-    } else if params.period.is_some() {
-        Some("a periodic x")
     } else if sim.materials.iter().any(|m| m.friction_law.is_some()) {
         Some("a velocity-weakening material friction (material.friction_law)")
     } else {
@@ -182,7 +180,7 @@ impl<const D: usize> DeviceIntegrator<D> {
             &model,
             (sim.lo, sim.hi),
             &sim.walls,
-            (n, friction_walls),
+            (n, friction_walls, params.period),
         )
         .map_err(|what| lacks(&what))?;
         let h = sim.kernel.h();
@@ -207,6 +205,8 @@ impl<const D: usize> DeviceIntegrator<D> {
             viscous_dt: 0.125 * h * h / nu,
             nu_constant: nu,
             mu_i: rates.mu_i as u32,
+            periodic: params.period.is_some() as u32,
+            period: params.period.unwrap_or(0.0),
             load_time: params.load_time,
             ..Default::default()
         };

@@ -2,17 +2,19 @@
 // host writes): the grid of the cell list, the kernel, and f64 functions
 // the Vulkan instruction set has only in 32 bits (exp, log, pow).
 
-// The cell list's grid (gpu::cells::Grid): the whole box, and the block of
-// cells the particles occupied at the last build, which alone is bucketed.
+// The cell list's grid (gpu::cells::Grid): the whole box, the block of
+// cells that is bucketed, and along a periodic x the length of the period
+// (neighbours::CellList::periodic_along_x).
 struct Grid {
     n: u32,
     cells: u32,
     dims: array<u32, 3>,
     first: array<u32, 3>,
     extent: array<u32, 3>,
-    pad: u32,
+    periodic: u32,
     origin: array<f64, 3>,
     inv_cell: array<f64, 3>,
+    period: f64,
 }
 
 // The smoothing kernel (kernel::Kernel): kind 0 Yang-Liu, 1 Wendland C2,

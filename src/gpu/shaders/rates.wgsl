@@ -89,11 +89,19 @@ struct Block {
     empty: bool,
 }
 
+// Along a periodic x the block's x coordinates are those of the cells plus
+// the number of cells along x, so that the block may run past either end:
+// `actual_x` and `image_shift` give the cell and the query's image.
 fn block_around(i: u32, g: Grid) -> Block {
     var b: Block;
     b.empty = false;
     for (var a = 0u; a < D; a++) {
         let c = coord[i * D + a];
+        if a == 0u && g.periodic == 1u {
+            b.lo[0] = c + g.dims[0] - 2u;
+            b.hi[0] = c + g.dims[0] + 2u;
+            continue;
+        }
         b.lo[a] = max(c, g.first[a] + 2u) - 2u;
         b.hi[a] = min(c + 2u, g.first[a] + g.extent[a] - 1u);
         b.empty = b.empty || b.lo[a] > b.hi[a];
@@ -101,11 +109,48 @@ fn block_around(i: u32, g: Grid) -> Block {
     return b;
 }
 
-// The linear index of cell coordinates `cell` in the occupied block of `g`.
+// The x coordinate of the cell of block coordinate x.
+fn actual_x(x: u32, g: Grid) -> u32 {
+    if g.periodic == 1u {
+        return x % g.dims[0];
+    }
+    return x;
+}
+
+// The shift of the query to its image nearest the cell of block
+// coordinate x (neighbours::CellList::for_each_image): +L past the lower
+// end, -L past the upper, else none.
+fn image_shift(x: u32, g: Grid) -> f64 {
+    if g.periodic == 1u {
+        if x < g.dims[0] {
+            return g.period;
+        }
+        if x >= 2u * g.dims[0] {
+            return -g.period;
+        }
+    }
+    return 0.0;
+}
+
+// The query xi as seen from the cell of block coordinates `cell`.
+fn query(xi: array<f64, 3>, cell: array<u32, 3>, g: Grid) -> array<f64, 3> {
+    var q = xi;
+    let shift = image_shift(cell[0], g);
+    if shift != 0.0 {
+        q[0] = xi[0] + shift;
+    }
+    return q;
+}
+
+// The linear index of block coordinates `cell` in the bucketed block of `g`.
 fn linear(cell: array<u32, 3>, g: Grid) -> u32 {
     var index = 0u;
     for (var a = i32(D) - 1; a >= 0; a--) {
-        index = index * g.extent[a] + (cell[a] - g.first[a]);
+        var c = cell[a];
+        if a == 0 {
+            c = actual_x(c, g);
+        }
+        index = index * g.extent[a] + (c - g.first[a]);
     }
     return index;
 }
@@ -325,12 +370,13 @@ fn velocity_gradient(@builtin(global_invocation_id) id: vec3<u32>) {
     var cell = b.lo;
     loop {
         let l = linear(cell, grid);
+        let q = query(xi, cell, grid);
         for (var k = start[l]; k < start[l + 1u]; k++) {
             let j = sorted[k];
             var xij: array<f64, 3>;
             var r2: f64 = 0.0;
             for (var a = 0u; a < D; a++) {
-                xij[a] = xi[a] - x[j * D + a];
+                xij[a] = q[a] - x[j * D + a];
                 r2 = r2 + xij[a] * xij[a];
             }
             if !(r2 < model.support2 && r2 > 0.0) {
@@ -357,13 +403,14 @@ fn velocity_gradient(@builtin(global_invocation_id) id: vec3<u32>) {
             break;
         }
         let l = linear(wcell, wall_grid);
+        let q = query(xi, wcell, wall_grid);
         for (var k = wall_start[l]; k < wall_start[l + 1u]; k++) {
             let w = wall_sorted[k];
             var xij: array<f64, 3>;
             var n: array<f64, 3>;
             var r2: f64 = 0.0;
             for (var a = 0u; a < D; a++) {
-                xij[a] = xi[a] - wall_x[w * D + a];
+                xij[a] = q[a] - wall_x[w * D + a];
                 r2 = r2 + xij[a] * xij[a];
                 n[a] = wall_normal[w * D + a];
             }
@@ -483,12 +530,13 @@ fn sums(@builtin(global_invocation_id) id: vec3<u32>) {
     var cell = b.lo;
     loop {
         let l = linear(cell, grid);
+        let q = query(xi, cell, grid);
         for (var k = start[l]; k < start[l + 1u]; k++) {
             let j = sorted[k];
             var xij: array<f64, 3>;
             var r2: f64 = 0.0;
             for (var a = 0u; a < D; a++) {
-                xij[a] = xi[a] - x[j * D + a];
+                xij[a] = q[a] - x[j * D + a];
                 r2 = r2 + xij[a] * xij[a];
             }
             if !(r2 < model.support2 && r2 > 0.0) {
@@ -568,13 +616,14 @@ fn sums(@builtin(global_invocation_id) id: vec3<u32>) {
             break;
         }
         let l = linear(wcell, wall_grid);
+        let q = query(xi, wcell, wall_grid);
         for (var k = wall_start[l]; k < wall_start[l + 1u]; k++) {
             let w = wall_sorted[k];
             var xij: array<f64, 3>;
             var r2: f64 = 0.0;
             var n: array<f64, 3>;
             for (var a = 0u; a < D; a++) {
-                xij[a] = xi[a] - wall_x[w * D + a];
+                xij[a] = q[a] - wall_x[w * D + a];
                 r2 = r2 + xij[a] * xij[a];
                 n[a] = wall_normal[w * D + a];
             }

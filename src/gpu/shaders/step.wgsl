@@ -21,7 +21,8 @@ struct Step {
     catch2: u32,
     // 1: the mu(I) rheology's viscosities bound the time step.
     mu_i: u32,
-    pad: u32,
+    // 1: x is periodic over `period` (no end walls).
+    periodic: u32,
     // The step dt, and exp(-dt'/T) of each sub-step dt' (half, full), as
     // final_time_step sets them.
     dt: f64,
@@ -48,6 +49,7 @@ struct Step {
     // nu_max.
     viscous_dt: f64,
     nu_constant: f64,
+    period: f64,
     lo: array<f64, 3>,
     hi: array<f64, 3>,
 }
@@ -451,6 +453,16 @@ fn advance(i: u32, full: bool) {
         }
         v_b[i * D + a] = v_new[a];
     }
+    if step.periodic == 1u {
+        // rem_euclid into [0, L), exactly as the CPU's for |x| < 2L (a step
+        // moves a particle far less than a period).
+        let x = x_b[i * D];
+        if x >= step.period {
+            x_b[i * D] = x - step.period;
+        } else if x < 0.0 {
+            x_b[i * D] = x + step.period;
+        }
+    }
     let density = materials[m * MATERIAL];
     rho_b[i] = max(rho_a[i] + rate[r] * dt, step.min_density_ratio * density);
     var trial: array<f64, 6>;
@@ -495,6 +507,9 @@ fn tank_contact(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let catches = array<u32, 3>(step.catch0, step.catch1, step.catch2);
     for (var a = 0u; a < D; a++) {
+        if a == 0u && step.periodic == 1u {
+            continue;
+        }
         let lo = -0.5 * step.dx;
         let hi = step.interior[a] + 0.5 * step.dx;
         var inward: f64 = 0.0;
