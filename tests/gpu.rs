@@ -434,6 +434,41 @@ fn a_hundred_steps_on_the_device_are_the_cpus_along_a_periodic_x() {
     check_hundred_steps::<2>(&gpu, &slab, "periodic slab");
 }
 
+/// A velocity-weakening friction inside the mass (Lucas et al. 2014, as
+/// the Frank Slide has it) needs the column to yield, and a yielding
+/// column kicked to 1 m/s is chaotic: the CPU alone, its positions moved by
+/// 2e-16 of themselves, ends 40 steps 2.4e-5 apart in position and 2 % in
+/// stress, and the device as much (2.6e-5). Over the first 20 steps the
+/// two agree to round-off, except the plastic strain, which the particles
+/// of the free surface at nearly zero stress gain or not by round-off
+/// (docs/gpu.md); each fit of the cone in turn.
+#[test]
+fn twenty_steps_of_a_yielding_column_with_velocity_weakening_friction_are_the_cpus() {
+    let gpu = gpu();
+    for fit in [
+        "plane_strain",
+        "plane_strain_non_associated",
+        "compression_cone",
+    ] {
+        let mut case = bui_with(
+            &[],
+            &[
+                "material.dilatancy_angle=5",
+                &format!("numerics.dp_fit=\"{fit}\""),
+            ],
+        );
+        case.material.friction_law = Some(FrictionLaw::one_of_each()[1]);
+        for (name, worst) in parity_after::<2>(&gpu, &case, 20, 1.0) {
+            if name != "adps" {
+                assert!(
+                    worst <= 1e-9,
+                    "{fit}, 20 steps: {name} differs by {worst:.2e}"
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn a_hundred_steps_on_the_device_are_the_cpus_with_mu_i() {
     let gpu = gpu();

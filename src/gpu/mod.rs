@@ -11,9 +11,8 @@
 //! (`cells::DeviceCells`, the CPU's order exactly) and the soil pair sums
 //! (`rates::DeviceRates`) with the wall images, and the whole step of a
 //! tank case (`step::DeviceIntegrator`): `talus run --device gpu`. Field
-//! cases (the terrain contact, the hazard maps) and a velocity-weakening
-//! material friction are CPU only so far
-//! (`step::missing` says which a case needs).
+//! cases (the terrain contact, the hazard maps) are CPU only so far
+//! (`step::missing`).
 //!
 //! Without a GPU, the software Vulkan device of Mesa (lavapipe; Debian's
 //! `mesa-vulkan-drivers` and `libvulkan1`) runs the same shaders on the

@@ -16,7 +16,7 @@ use super::{Gpu, Passes, source};
 use crate::boundary::FrictionLaw;
 use crate::boundary::contact::Catch;
 use crate::integrator::{self, Diverged, Integrator, Parameters};
-use crate::material::DruckerPrager;
+use crate::material::{DpFit, DruckerPrager};
 use crate::simulation::Simulation;
 use crate::space::Real;
 
@@ -82,27 +82,56 @@ fn catch_code(catch: Catch) -> u32 {
     }
 }
 
+/// Values per material in the shader's table (`MATERIAL`).
+const MATERIAL: usize = 24;
+
 /// The materials as the shader reads them: density, bulk and shear moduli,
-/// alpha_phi, alpha_psi, k_c, sound speed (and a pad), per material.
+/// alpha_phi, alpha_psi, k_c, sound speed, then a velocity-weakening
+/// friction's law (a flag, `law_code`, the pore pressure ratio), the cone's
+/// fit (`fit_code`), cohesion and sin(psi) (`DruckerPrager::at_speed`).
 fn material_table(materials: &[DruckerPrager]) -> Vec<f64> {
     materials
         .iter()
         .flat_map(|m| {
-            let (a, b, c) = (m.density, m.bulk, m.shear);
-            [a, b, c, m.alpha_phi, m.alpha_psi, m.k_c, m.sound_speed, 0.0]
+            let mut row = [0.0; MATERIAL];
+            row[..7].copy_from_slice(&[
+                m.density,
+                m.bulk,
+                m.shear,
+                m.alpha_phi,
+                m.alpha_psi,
+                m.k_c,
+                m.sound_speed,
+            ]);
+            if let Some((law, fit, cohesion, psi)) = m.friction_law {
+                let (code, params) = law_code(Some(law));
+                row[7] = 1.0;
+                row[8] = code as f64;
+                row[9..13].copy_from_slice(&params);
+                row[13] = law.pore_pressure_ratio();
+                row[14] = fit_code(fit);
+                row[15] = cohesion;
+                row[16] = psi.to_radians().sin();
+            }
+            row
         })
         .collect()
 }
 
+/// How the cone is fitted, as the shader's `cone` reads it.
+fn fit_code(fit: DpFit) -> f64 {
+    match fit {
+        DpFit::PlaneStrain => 0.0,
+        DpFit::PlaneStrainNonAssociated => 1.0,
+        DpFit::CompressionCone => 2.0,
+    }
+}
+
 /// What of a simulation the device does not have yet, if anything.
 pub fn missing<const D: usize>(sim: &Simulation<D>) -> Option<&'static str> {
-    if sim.site.is_some() {
-        Some("field cases (the terrain contact)")
-    } else if sim.materials.iter().any(|m| m.friction_law.is_some()) {
-        Some("a velocity-weakening material friction (material.friction_law)")
-    } else {
-        None
-    }
+    sim.site
+        .is_some()
+        .then_some("field cases (the terrain contact)")
 }
 
 /// The error of a case that needs `what`, which the device lacks.

@@ -55,8 +55,12 @@ struct Step {
 }
 
 @group(0) @binding(0) var<storage, read_write> step: Step;
-// Per material (material::DruckerPrager): density, bulk, shear, alpha_phi,
-// alpha_psi, k_c, sound speed, 0.
+// Per material (material::DruckerPrager, gpu::step::material_table):
+// density, bulk, shear, alpha_phi, alpha_psi, k_c, sound speed, then a
+// velocity-weakening friction's: whether it has one, its law's code and
+// four parameters, its pore pressure ratio, the cone's fit (0 plane strain,
+// 1 plane strain non-associated, 2 compression cone), the cohesion and
+// sin(psi); 0 to the stride.
 @group(0) @binding(1) var<storage, read_write> materials: array<f64>;
 @group(0) @binding(2) var<storage, read_write> material: array<u32>;
 // The rates (gpu::rates) and the contacts of the last evaluation.
@@ -86,7 +90,7 @@ struct Step {
 @group(0) @binding(21) var<storage, read_write> viscous: array<f64>;
 
 const STRIDE: u32 = 2u + D * D + D;
-const MATERIAL: u32 = 8u;
+const MATERIAL: u32 = 24u;
 
 fn norm(v: array<f64, 3>) -> f64 {
     var s: f64 = 0.0;
@@ -270,12 +274,44 @@ struct StressRate {
     lambda_dot: f64,
 }
 
-fn stress_rate(m: u32, sigma: mat3x3<f64>, l: mat3x3<f64>) -> StressRate {
+// The yield cone alpha_phi, k_c of material m for a particle at `speed`
+// (DruckerPrager::at_speed): the material's own, or with a
+// velocity-weakening friction the cone of tan(phi) = mu(speed)
+// (DpFit::constants with sin and cos of phi from its tangent).
+fn cone(m: u32, speed: f64) -> vec2<f64> {
+    let t = m * MATERIAL;
+    if materials[t + 7u] == 0.0 {
+        return vec2<f64>(materials[t + 3u], materials[t + 5u]);
+    }
+    var p: array<f64, 4>;
+    for (var k = 0u; k < 4u; k++) {
+        p[k] = materials[t + 9u + k];
+    }
+    let mu = effective_mu(u32(materials[t + 8u]), p, materials[t + 13u], speed);
+    let c = materials[t + 15u];
+    let sin_phi = mu / sqrt(1.0 + mu * mu);
+    let cos_phi = 1.0 / sqrt(1.0 + mu * mu);
+    let fit = materials[t + 14u];
+    if fit == 0.0 {
+        let d = sqrt(9.0 + 12.0 * mu * mu);
+        return vec2<f64>(mu / d, 3.0 * c / d);
+    }
+    if fit == 1.0 {
+        let sin_psi = materials[t + 16u];
+        let s = sqrt(9.0 + 3.0 * sin_psi * sin_psi);
+        let d = 3.0 + sin_phi * sin_psi;
+        return vec2<f64>(sin_phi * s / (3.0 * d), c * cos_phi * s / d);
+    }
+    let d = sqrt(3.0) * (3.0 - sin_phi);
+    return vec2<f64>(2.0 * sin_phi / d, 6.0 * c * cos_phi / d);
+}
+
+fn stress_rate(m: u32, sigma: mat3x3<f64>, l: mat3x3<f64>, cone: vec2<f64>) -> StressRate {
     let bulk = materials[m * MATERIAL + 1u];
     let shear = materials[m * MATERIAL + 2u];
-    let alpha_phi = materials[m * MATERIAL + 3u];
+    let alpha_phi = cone.x;
     let alpha_psi = materials[m * MATERIAL + 4u];
-    let k_c = materials[m * MATERIAL + 5u];
+    let k_c = cone.y;
     let eps = (l + transpose(l)) * 0.5;
     let omega = (l - transpose(l)) * 0.5;
     let tr = trace(eps);
@@ -298,9 +334,9 @@ fn stress_rate(m: u32, sigma: mat3x3<f64>, l: mat3x3<f64>) -> StressRate {
 
 // The stress returned to the admissible region (DruckerPrager::admissible):
 // tension cracking beyond the apex, then the return to the yield surface.
-fn admissible(m: u32, trial: mat3x3<f64>) -> mat3x3<f64> {
-    let alpha_phi = materials[m * MATERIAL + 3u];
-    let k_c = materials[m * MATERIAL + 5u];
+fn admissible(trial: mat3x3<f64>, cone: vec2<f64>) -> mat3x3<f64> {
+    let alpha_phi = cone.x;
+    let k_c = cone.y;
     var sigma = trial;
     let i1 = trace(sigma);
     if alpha_phi > 0.0 && -alpha_phi * i1 + k_c < 0.0 {
@@ -319,23 +355,23 @@ fn admissible(m: u32, trial: mat3x3<f64>) -> mat3x3<f64> {
     return sigma;
 }
 
-// The law's friction coefficient at sliding speed u, times (1 - r_u)
+// The friction coefficient of law `law` (gpu::step::law_code) with
+// parameters p at sliding speed u, times (1 - r_u)
 // (FrictionLaw::effective_mu).
-fn effective_mu(u: f64) -> f64 {
-    let p = step.law_params;
+fn effective_mu(law: u32, p: array<f64, 4>, r_u: f64, u: f64) -> f64 {
     var mu: f64 = 0.0;
-    if step.law == 1u || step.law == 4u {
+    if law == 1u || law == 4u {
         mu = p[0];
-    } else if step.law == 2u {
+    } else if law == 2u {
         mu = (p[0] - p[1]) / (1.0 + u / p[2]) + p[1];
-    } else if step.law == 3u {
+    } else if law == 3u {
         mu = 0.13 + 0.6 * exp_f64(-4.72 * max(u, 0.15));
     } else {
         // A law the device does not know: the run stops at once (check).
-        let zero: f64 = 0.0;
+        let zero = step.dt - step.dt;
         mu = zero / zero;
     }
-    return (1.0 - step.pore_pressure_ratio) * mu;
+    return (1.0 - r_u) * mu;
 }
 
 // The velocity after friction over dt from a push N n on a particle of
@@ -365,7 +401,7 @@ fn slide(v: array<f64, 3>, push: array<f64, 3>, basal: f64, rho: f64, dt: f64) -
         turbulent = 9.81 * u * u / step.law_params[1];
         min_shear = step.law_params[2];
     }
-    var stop = effective_mu(u) * n_push;
+    var stop = effective_mu(step.law, step.law_params, step.pore_pressure_ratio, u) * n_push;
     if min_shear > 0.0 {
         stop = stop + min_shear * basal / rho;
     }
@@ -418,7 +454,11 @@ fn advance(i: u32, full: bool) {
         ds.rate = tensor(s_at) * (-materials[m * MATERIAL + 6u] / step.h);
         ds.lambda_dot = 0.0;
     } else {
-        ds = stress_rate(m, tensor(s_at), l);
+        var v_at: array<f64, 3>;
+        for (var a = 0u; a < D; a++) {
+            v_at[a] = select(v_from[a], v_b[i * D + a], full);
+        }
+        ds = stress_rate(m, tensor(s_at), l, cone(m, norm(v_at)));
     }
     if step.contacts == 1u {
         var push: array<f64, 3>;
@@ -471,7 +511,7 @@ fn advance(i: u32, full: bool) {
     for (var k = 0u; k < 6u; k++) {
         trial[k] = s_from[k] + dt * upper[k];
     }
-    let sigma = admissible(m, tensor(trial));
+    let sigma = admissible(tensor(trial), cone(m, norm(v_new)));
     let out = array<f64, 6>(sigma[0][0], sigma[1][1], sigma[2][2], sigma[1][0], sigma[2][0], sigma[2][1]);
     for (var k = 0u; k < 6u; k++) {
         sigma_b[i * 6u + k] = out[k];
