@@ -258,9 +258,9 @@ pub(crate) fn loaded<const D: usize>(push: &Vector<D>, load: Real) -> Vector<D> 
 }
 
 impl FrictionLaw {
-    /// One law of each kind (`kind`), for the tests that must cover every
-    /// law, the two devices' parity among them (`tests/gpu.rs`): a new kind
-    /// belongs here.
+    /// One law of each kind, for the tests that must cover every law, the
+    /// two devices' parity among them (`tests/gpu.rs`): a new kind belongs
+    /// here (the device's `gpu::step::law_code` does not compile without it).
     pub fn one_of_each() -> [FrictionLaw; 4] {
         [
             FrictionLaw::coulomb(0.36),
@@ -280,16 +280,6 @@ impl FrictionLaw {
                 pore_pressure_ratio: 0.0,
             },
         ]
-    }
-
-    /// The law's kind, numbered in the order of `one_of_each`.
-    pub fn kind(&self) -> usize {
-        match self {
-            FrictionLaw::Coulomb { .. } => 0,
-            FrictionLaw::Lucas2014 { .. } => 1,
-            FrictionLaw::Wang2017 { .. } => 2,
-            FrictionLaw::Voellmy { .. } => 3,
-        }
     }
 
     /// Coulomb friction `mu`, dry.
@@ -448,15 +438,6 @@ impl FrictionLaw {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn one_of_each_lists_every_kind() {
-        let kinds: Vec<usize> = FrictionLaw::one_of_each()
-            .iter()
-            .map(|l| l.kind())
-            .collect();
-        assert_eq!(kinds, (0..kinds.len()).collect::<Vec<_>>());
-    }
 
     #[test]
     fn laws_take_their_published_values() {

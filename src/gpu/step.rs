@@ -224,6 +224,8 @@ impl<const D: usize> DeviceIntegrator<D> {
             relax_isolated: params.relax_isolated as u32,
             h,
             min_density_ratio: params.min_density_ratio,
+            // A tank's share is one value, whatever the wall's normal (field
+            // cases, with a share by tilt, are the CPU's: `missing`).
             bed_share: params
                 .bed_share
                 .as_ref()
