@@ -294,7 +294,7 @@ impl<const D: usize> Integrator<D> {
             };
             let law_at = friction.map(|_| &law_at as &(dyn Fn(&Vector<D>) -> FrictionLaw + Sync));
             contact::terrain(&mut self.next, &site.bed, dx, law_at);
-            self.drop_off_terrain(sim);
+            drop_off_terrain(&mut self.next, sim);
         } else if let Some(tank) = &self.params.tank {
             let periodic = self.params.period.is_some();
             contact::tank(&mut self.next, tank, periodic, dx, r_u);
@@ -336,28 +336,6 @@ impl<const D: usize> Integrator<D> {
         sim.soil.permute(self.soil_cells.order(), &mut self.seen);
     }
 
-    /// Field cases: removes the soil particles that have left the terrain
-    /// (off the edge of the DEM or profile, or below the box: fallen past an
-    /// edge of no data), adding their volume to `lost_volume`.
-    fn drop_off_terrain(&mut self, sim: &mut Simulation<D>) {
-        let up = D - 1;
-        let (lo, hi) = (sim.lo, sim.hi);
-        let on = |x: &Vector<D>| {
-            (0..up).all(|a| x[a] >= lo[a] && x[a] <= hi[a]) && (x[up] >= lo[up] || x[up].is_nan())
-        };
-        if self.next.x.par_iter().all(on) {
-            return;
-        }
-        let keep: Vec<bool> = self.next.x.iter().map(on).collect();
-        let densities = sim.densities();
-        sim.lost_volume += (0..keep.len())
-            .filter(|&i| !keep[i])
-            .map(|i| sim.soil.mass[i] / densities[sim.soil.material[i] as usize])
-            .sum::<Real>();
-        self.next.retain(&keep);
-        sim.soil.retain(&keep);
-    }
-
     /// Mean number of neighbours (soil and boundary) within the kernel
     /// support of a soil particle of `sim`.
     pub fn mean_neighbours(&mut self, sim: &Simulation<D>) -> Real {
@@ -375,6 +353,34 @@ impl<const D: usize> Integrator<D> {
         }
         count as Real / sim.soil.len().max(1) as Real
     }
+}
+
+/// Field cases: removes the soil particles of the state `next` computed
+/// for `sim`'s next step that have left the terrain (off the edge of the
+/// DEM or profile, or below the box: fallen past an edge of no data), from
+/// `next` and from `sim`'s soil, adding their volume to `lost_volume`;
+/// which were kept, where any was removed.
+pub(crate) fn drop_off_terrain<const D: usize>(
+    next: &mut State<D>,
+    sim: &mut Simulation<D>,
+) -> Option<Vec<bool>> {
+    let up = D - 1;
+    let (lo, hi) = (sim.lo, sim.hi);
+    let on = |x: &Vector<D>| {
+        (0..up).all(|a| x[a] >= lo[a] && x[a] <= hi[a]) && (x[up] >= lo[up] || x[up].is_nan())
+    };
+    if next.x.par_iter().all(on) {
+        return None;
+    }
+    let keep: Vec<bool> = next.x.iter().map(on).collect();
+    let densities = sim.densities();
+    sim.lost_volume += (0..keep.len())
+        .filter(|&i| !keep[i])
+        .map(|i| sim.soil.mass[i] / densities[sim.soil.material[i] as usize])
+        .sum::<Real>();
+    next.retain(&keep);
+    sim.soil.retain(&keep);
+    Some(keep)
 }
 
 /// Every soil particle of the state `s` computed for `sim`'s next step finite

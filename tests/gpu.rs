@@ -22,6 +22,7 @@ use talus::run::checkpoint::{self, Checkpoint};
 use talus::scene::Scene;
 use talus::simulation::Simulation;
 use talus::space::{Real, Sym3, Tensor3, Vector};
+use talus::terrain::field::Field as Surface;
 
 fn gpu() -> Gpu {
     Gpu::open().unwrap_or_else(|e| panic!("{e}"))
@@ -304,6 +305,18 @@ fn parity_after<const D: usize>(
         }
         sim
     };
+    parity_from(gpu, start, steps)
+}
+
+/// Runs `steps` steps on the CPU and on the device from the simulation
+/// `start` makes: the largest difference of every particle's state between
+/// the two, relative to each field's largest value, by field.
+fn parity_from<const D: usize>(
+    gpu: &Gpu,
+    start: impl Fn() -> Simulation<D>,
+    steps: usize,
+) -> Vec<(String, Real)> {
+    let case = start().case().clone();
     let (mut cpu, mut device) = (start(), start());
     let mut integrator = Integrator::new(&cpu);
     let mut on_device = DeviceIntegrator::new(gpu, &device).unwrap();
@@ -314,6 +327,11 @@ fn parity_after<const D: usize>(
             .unwrap();
     }
     on_device.download(gpu, &mut device);
+    assert_eq!(
+        cpu.lost_volume.to_bits(),
+        device.lost_volume.to_bits(),
+        "the volume that left the terrain"
+    );
     differences(&cpu, &device)
 }
 
@@ -328,7 +346,9 @@ fn differences<const D: usize>(cpu: &Simulation<D>, device: &Simulation<D>) -> V
         cpu.time,
         device.time
     );
-    let mut by_id = vec![0; cpu.soil.len()];
+    assert_eq!(cpu.soil.len(), device.soil.len(), "the particles left");
+    let ids = cpu.soil.id.iter().max().map_or(0, |&m| m as usize + 1);
+    let mut by_id = vec![0; ids];
     for (k, &id) in cpu.soil.id.iter().enumerate() {
         by_id[id as usize] = k;
     }
@@ -493,6 +513,180 @@ fn a_hundred_steps_on_the_device_are_the_cpus_on_every_wall() {
     check_hundred_steps::<3>(&gpu, &block, "3D block");
 }
 
+/// A shipped case with `--set` overrides.
+fn shipped(name: &str, overrides: &[&str]) -> Case {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    Case::load(&common::root().join("cases").join(name), &o).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The simulation of a field case with every fifth soil particle put 3/4
+/// of a spacing under the bed, moving into it at 2 m/s, and the rest
+/// sliding along x at `kick`: the terrain contact acts on the first step,
+/// the basal law on every one.
+fn sunk<const D: usize>(case: &Case, kick: Real) -> Simulation<D> {
+    let mut sim = Simulation::<D>::new(case.clone(), Scene::build(case).unwrap());
+    let dx = case.resolution.dx;
+    let site = sim.site.as_ref().expect("a field case");
+    for i in 0..sim.soil.len() {
+        let x = sim.soil.state.x[i];
+        let v = &mut sim.soil.state.v[i];
+        v[0] = kick;
+        if i % 5 == 0
+            && let Some(bed) = Surface::<D>::at(&site.bed, &x)
+        {
+            sim.soil.state.x[i][D - 1] = bed - 0.75 * dx;
+            v[D - 1] = -2.0;
+        }
+    }
+    sim
+}
+
+/// Asserts that 100 steps of the field case `case` (from `sunk`) end alike
+/// on both devices, within 1e-9 of each field's largest value, and that
+/// the terrain contact put particles back on the first step.
+fn check_field<const D: usize>(gpu: &Gpu, case: &Case, kick: Real, what: &str) {
+    let mut once = sunk::<D>(case, kick);
+    let mut integrator = Integrator::new(&once);
+    integrator.step(&mut once).unwrap();
+    let site = once.site.as_ref().unwrap();
+    let dx = case.resolution.dx;
+    let caught = (0..once.soil.len())
+        .filter(|&i| {
+            let x = once.soil.x[i];
+            Surface::<D>::at(&site.bed, &x).is_some_and(|bed| x[D - 1] == bed - 0.5 * dx)
+        })
+        .count();
+    assert!(caught > 0, "{what}: the contact caught no particle");
+    for (name, worst) in parity_from::<D>(gpu, || sunk(case, kick), 100) {
+        assert!(
+            worst <= 1e-9,
+            "{what}, 100 steps: {name} differs by {worst:.2e}"
+        );
+    }
+}
+
+/// Field cases: the DEM's bilinear surface and every kind of release on it
+/// (a thickness raster; a depth raster in a polygon; a uniform depth; the
+/// DEM above a surface after), an erodible layer, a friction zone over
+/// part of the release, the profile with a cross-section, each elastic (a
+/// cohesion of 1 GPa, no stage: a yielding free surface is chaotic, see
+/// `elastic_bui`).
+#[test]
+fn a_hundred_steps_of_field_cases_on_the_device_are_the_cpus() {
+    let gpu = gpu();
+    let dir = tempfile::tempdir().unwrap();
+    let elastic = "material.cohesion=1e9";
+    // The Frank release spans x = 300 to 1300 m: the zone takes its west part.
+    let west = dir.path().join("west.csv");
+    std::fs::write(&west, "x,y\n20,20\n800,20\n800,4040\n20,4040\n").unwrap();
+    let zone = format!(
+        "boundary.friction_zones=[{{ polygon = {:?}, mu_0 = 0.6 }}]",
+        west.to_str().unwrap()
+    );
+    let frank = shipped("frank_slide.toml", &["resolution.dx=80", elastic, &zone]);
+    check_field::<3>(&gpu, &frank, 1.0, "Frank Slide, thickness raster, a zone");
+    let msh = |release: &[&str]| {
+        let mut sets = vec!["resolution.dx=8", elastic];
+        sets.extend(release);
+        shipped("mt_st_helens_2021.toml", &sets)
+    };
+    let polygon = "data/mt_st_helens_2021/landslide_polygon.asc";
+    let erodible = "erodible.depth=\"data/mt_st_helens_2021/example_erodible.asc\"";
+    check_field::<3>(
+        &gpu,
+        &msh(&[erodible]),
+        1.0,
+        "Mt St Helens, depth in a polygon, erodible",
+    );
+    check_field::<3>(
+        &gpu,
+        &msh(&[&format!(
+            "release={{ uniform_depth = 6.0, polygon = {polygon:?} }}"
+        )]),
+        1.0,
+        "Mt St Helens, uniform depth in a polygon",
+    );
+    let data = common::root().join("cases/data/mt_st_helens_2021");
+    let mut after = talus::terrain::raster::Raster::read(&data.join("pre_runout_DEM.asc")).unwrap();
+    let depth = talus::terrain::raster::Raster::read(&data.join("landslide_depth.asc")).unwrap();
+    assert!(after.same_grid(&depth));
+    for (z, d) in after.values.iter_mut().zip(&depth.values) {
+        if d.is_finite() {
+            *z -= d.abs();
+        }
+    }
+    let after_path = dir.path().join("after.asc");
+    after.write(&after_path).unwrap();
+    let after_set = format!("release={{ after = {:?} }}", after_path.to_str().unwrap());
+    check_field::<3>(
+        &gpu,
+        &msh(&[&after_set]),
+        1.0,
+        "Mt St Helens, the DEM above a surface after",
+    );
+    let yigong = shipped("yigong.toml", &["resolution.dx=128", elastic, "stages=[]"]);
+    check_field::<3>(&gpu, &yigong, 1.0, "Yigong, a profile with a cross-section");
+}
+
+/// A 2D field case on a profile, with an erodible layer and a stage's pore
+/// pressure ratio, under every basal law.
+#[test]
+fn a_hundred_steps_of_a_profile_case_on_the_device_are_the_cpus_with_every_basal_law() {
+    let gpu = gpu();
+    for law in FrictionLaw::one_of_each() {
+        let mut case = common::case(
+            common::FIELD_2D,
+            &[
+                "material.cohesion=1e9",
+                "terrain.profile=[[0.0, 12.0], [30.0, 0.0], [60.0, 0.0]]",
+                "release.thickness_profile=[[4.0, 2.0], [10.0, 2.0]]",
+                "erodible.depth_profile=[[12.0, 0.0], [14.0, 1.0], [30.0, 1.0]]",
+                "stages=[{ time = 0.02, pore_pressure_ratio = 0.3 }]",
+                "boundary.condition=\"friction\"",
+                "boundary.friction={ law = \"coulomb\", mu = 0.3 }",
+            ],
+        );
+        case.boundary.friction = Some(law);
+        check_field::<2>(&gpu, &case, 1.0, &format!("{law:?}"));
+    }
+}
+
+/// Soil that leaves the terrain (off the end of the profile) is removed on
+/// both devices alike: the same particles, the same volume lost.
+#[test]
+fn soil_leaves_the_terrain_alike_on_both_devices() {
+    let gpu = gpu();
+    let case = common::case(
+        common::FIELD_2D,
+        &[
+            "material.cohesion=1e9",
+            "terrain.profile=[[0.0, 0.0], [14.0, 0.0]]",
+            "boundary.condition=\"friction\"",
+            "boundary.friction={ law = \"coulomb\", mu = 0.1 }",
+        ],
+    );
+    let start = || sunk::<2>(&case, 20.0);
+    let released = start().soil.len();
+    let differences = parity_from::<2>(&gpu, start, 100);
+    let mut cpu = start();
+    let mut integrator = Integrator::new(&cpu);
+    for _ in 0..100 {
+        integrator.step(&mut cpu).unwrap();
+    }
+    assert!(
+        cpu.soil.len() < released && cpu.lost_volume > 0.0,
+        "{} of {released} left, {} m2 lost",
+        cpu.soil.len(),
+        cpu.lost_volume
+    );
+    for (name, worst) in differences {
+        assert!(
+            worst <= 1e-9,
+            "after leaving: {name} differs by {worst:.2e}"
+        );
+    }
+}
+
 /// `sim` through its checkpoint file and back, as `talus resume` reads it.
 fn through_checkpoint<const D: usize>(sim: &Simulation<D>) -> Simulation<D> {
     let dir = tempfile::tempdir().unwrap();
@@ -597,11 +791,23 @@ fn a_run_on_the_device_repeats_bit_for_bit() {
 /// `talus run` of the Bui case at dx 10 mm to `end` on `device`, into
 /// `out`: its summary.json.
 fn bui_run(device: &str, end: &str, out: &std::path::Path) -> serde_json::Value {
+    run_on("cases/bui2008.toml", "0.01", end, device, out)
+}
+
+/// `talus run` of `case` at spacing `dx` to `end` on `device`, into `out`:
+/// its summary.json.
+fn run_on(
+    case: &str,
+    dx: &str,
+    end: &str,
+    device: &str,
+    out: &std::path::Path,
+) -> serde_json::Value {
     let run = talus(&[
         "run",
-        "cases/bui2008.toml",
+        case,
         "--set",
-        "resolution.dx=0.01",
+        &format!("resolution.dx={dx}"),
         "--set",
         &format!("time.end={end}"),
         "--device",
@@ -663,6 +869,53 @@ fn the_bui_collapse_ends_alike_on_both_devices() {
     bui_on_both_devices("1.0");
 }
 
+/// The Frank Slide at dx 80 m (69 particles over 8,032 of terrain) run by
+/// `talus run` on both devices to `end`: the runouts within one DEM cell
+/// (20 m), the volumes left on the terrain and lost off it equal (to the
+/// round-off of their sums), the impacted areas within 1 %.
+fn frank_on_both_devices(end: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |device: &str| {
+        let out = dir.path().join(device);
+        run_on("cases/frank_slide.toml", "80", end, device, &out)["field"].clone()
+    };
+    let (cpu, gpu) = (run("cpu"), run("gpu"));
+    let at = |s: &serde_json::Value, key: &str| s[key].as_f64().unwrap_or_else(|| panic!("{key}"));
+    let runout = (at(&cpu, "runout_m"), at(&gpu, "runout_m"));
+    assert!(
+        (runout.0 - runout.1).abs() <= 20.0,
+        "runout at t = {end} s: {runout:?}"
+    );
+    // Equal but for the order of their sums (the device keeps its own).
+    for key in ["deposit_volume_m3", "left_terrain_volume_m3"] {
+        let (c, g) = (at(&cpu, key), at(&gpu, key));
+        assert!(
+            (c - g).abs() <= 1e-12 * c.max(1.0),
+            "{key} at t = {end} s: {c} against {g}"
+        );
+    }
+    let area = (at(&cpu, "impacted_area_m2"), at(&gpu, "impacted_area_m2"));
+    assert!(
+        (area.0 - area.1).abs() <= 0.01 * area.0,
+        "impacted area at t = {end} s: {area:?}"
+    );
+}
+
+#[test]
+fn the_coarse_frank_slide_runs_alike_on_both_devices_while_it_flows() {
+    frank_on_both_devices("30");
+}
+
+/// The whole run to t = 150 s: about a minute on the software device
+/// (`cargo test --release -- --ignored`). Measured 2026-12-22: runout
+/// 3,875 (CPU) and 3,891 m (device), deposit and lost volumes equal,
+/// impacted area 4.847 and 4.852 km^2.
+#[test]
+#[ignore]
+fn the_coarse_frank_slide_ends_alike_on_both_devices() {
+    frank_on_both_devices("150");
+}
+
 #[test]
 fn without_an_adapter_a_gpu_run_says_how_to_get_one_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
@@ -686,19 +939,14 @@ fn without_an_adapter_a_gpu_run_says_how_to_get_one_and_writes_nothing() {
 }
 
 #[test]
-fn a_case_the_device_cannot_run_yet_is_named_by_check() {
-    let check = talus(&["check", "cases/yigong.toml", "--device", "gpu"]);
-    assert!(!check.status.success());
-    let err = String::from_utf8_lossy(&check.stderr);
-    assert!(
-        err.contains("field cases") && err.contains("--device cpu"),
-        "{err}"
-    );
-    let check = talus(&["check", "cases/bui2008.toml", "--device", "gpu"]);
-    assert!(
-        check.status.success(),
-        "{}",
-        String::from_utf8_lossy(&check.stderr)
-    );
-    assert!(String::from_utf8_lossy(&check.stdout).contains("device: runs on"));
+fn check_names_the_device_a_tank_or_a_field_case_runs_on() {
+    for case in ["cases/bui2008.toml", "cases/yigong.toml"] {
+        let check = talus(&["check", case, "--device", "gpu"]);
+        assert!(
+            check.status.success(),
+            "{case}: {}",
+            String::from_utf8_lossy(&check.stderr)
+        );
+        assert!(String::from_utf8_lossy(&check.stdout).contains("device: runs on"));
+    }
 }

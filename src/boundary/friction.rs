@@ -209,6 +209,11 @@ impl BedShare {
         }
     }
 
+    /// The table: the share at tilts 0, 2, 4, ... degrees (one value: a tank's).
+    pub fn by_tilt(&self) -> &[Real] {
+        &self.by_tilt
+    }
+
     /// The share at a bed of unit normal `n` (its last component the
     /// vertical).
     pub fn at<const D: usize>(&self, n: &Vector<D>) -> Real {

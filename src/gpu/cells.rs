@@ -1,15 +1,17 @@
 //! The cell list on the device: the counting sort of `neighbours::CellList`
 //! (the same grid: cells of half the search radius over the case's box) as
-//! seven passes, `shaders/cells.wgsl`: cell coordinates, the count per
-//! cell, a two-level scan, the scatter, the particles of each cell ordered
-//! by index (so that the order is the CPU's exactly and does not depend on
-//! how the atomics fell), and each particle's rank.
+//! ten passes, `shaders/cells.wgsl`: cell coordinates, their bounds, the
+//! block of cells the particles occupy (as the CPU buckets it), the count
+//! per cell, a two-level scan, the scatter, the particles of each cell
+//! ordered by index (so that the order is the CPU's exactly and does not
+//! depend on how the atomics fell), and each particle's rank.
 //!
-//! The device buckets the whole box, where the CPU buckets only the block
-//! of cells the particles occupy: the order is the same (cells in the same
-//! lexicographic order), the build needs nothing back from the device, and
-//! a tank's box is small. A field case's box (a terrain's extent) is not:
-//! it will want the occupied block, found on the device.
+//! The block is found on the device, and the passes over its cells are
+//! dispatched indirectly, so a build needs nothing back from the host: a
+//! field case's box (a terrain's extent) holds some hundred times the
+//! cells its soil occupies, which made the whole-box passes most of a
+//! step on the software device. The buffers per cell are still sized for
+//! the whole box (`MAX_CELLS`).
 
 use super::{Gpu, Passes, WORKGROUP, source};
 use crate::neighbours::REACH;
@@ -35,8 +37,10 @@ pub(super) struct Grid {
 const MAX_CELLS: usize = 1 << 26;
 
 /// The passes of a build, in order.
-const PASSES: [&str; 8] = [
+const PASSES: [&str; 10] = [
     "coords",
+    "bounds_of",
+    "occupied_block",
     "count_cells",
     "scan_blocks",
     "scan_sums",
@@ -58,7 +62,37 @@ pub struct DeviceCells<const D: usize> {
     block_sum: wgpu::Buffer,
     pub(super) sorted: wgpu::Buffer,
     pub(super) rank: wgpu::Buffer,
+    bounds: wgpu::Buffer,
+    /// The workgroups of the passes over the block's cells, as the block
+    /// pass writes them and as the indirect dispatches read them (a buffer
+    /// may not be both in one dispatch).
+    block_groups: wgpu::Buffer,
+    indirect: wgpu::Buffer,
 }
+
+/// How a pass of the build is dispatched.
+#[derive(Clone, Copy, PartialEq)]
+enum Over {
+    Particles,
+    One,
+    /// One invocation, which finds the block.
+    FindBlock,
+    Block,
+}
+
+/// The dispatch of each pass of `PASSES`.
+const OVER: [Over; 10] = [
+    Over::Particles,
+    Over::Particles,
+    Over::FindBlock,
+    Over::Particles,
+    Over::Block,
+    Over::One,
+    Over::Block,
+    Over::Particles,
+    Over::Block,
+    Over::Particles,
+];
 
 impl<const D: usize> DeviceCells<D> {
     /// The device's cell list of `n` particles over `[lo, hi]` finding the
@@ -67,44 +101,16 @@ impl<const D: usize> DeviceCells<D> {
     /// the box has more cells than the device's grid may.
     pub fn new(
         gpu: &Gpu,
-        (lo, hi): (Vector<D>, Vector<D>),
-        (radius, period): (Real, Option<Real>),
+        bounds: (Vector<D>, Vector<D>),
+        search: (Real, Option<Real>),
         n: usize,
     ) -> Result<Self, String> {
-        let cell_size = radius / REACH as Real;
-        let mut grid = Grid {
-            n: n as u32,
-            dims: [1; 3],
-            extent: [1; 3],
-            ..Grid::default()
-        };
-        let mut cells = 1usize;
-        for a in 0..D {
-            grid.dims[a] = (((hi[a] - lo[a]) / cell_size).ceil() as u32).max(1);
-            grid.extent[a] = grid.dims[a];
-            grid.origin[a] = lo[a];
-            grid.inv_cell[a] = 1.0 / cell_size;
-        }
-        if let Some(length) = period {
-            let along = (length / cell_size).floor() as u32;
-            grid.dims[0] = along;
-            grid.extent[0] = along;
-            grid.inv_cell[0] = along as Real / length;
-            grid.periodic = 1;
-            grid.period = along as Real / grid.inv_cell[0];
-        }
-        for a in 0..D {
-            cells = cells.saturating_mul(grid.dims[a] as usize);
-        }
-        if cells > MAX_CELLS {
-            return Err(format!(
-                "a box of {cells} cells (the device's cell list covers the whole box, at most {MAX_CELLS})"
-            ));
-        }
-        grid.cells = cells as u32;
+        let mut grid = grid::<D>(bounds, search)?;
+        grid.n = n as u32;
+        let cells = grid.cells as usize;
         let src = source::<D>(include_str!("shaders/cells.wgsl"));
         Ok(Self {
-            passes: gpu.passes(&src, &PASSES, 9),
+            passes: gpu.passes(&src, &PASSES, 11),
             grid,
             grid_buffer: gpu.buffer("grid", &[grid]),
             coord: gpu.empty::<u32>("coord", n * D),
@@ -114,6 +120,9 @@ impl<const D: usize> DeviceCells<D> {
             block_sum: gpu.empty::<u32>("block sums", cells.div_ceil(WORKGROUP as usize)),
             sorted: gpu.empty::<u32>("sorted", n),
             rank: gpu.empty::<u32>("rank", n),
+            bounds: gpu.buffer("bounds", &[u32::MAX, u32::MAX, u32::MAX, 0, 0, 0]),
+            block_groups: gpu.empty::<u32>("block's workgroups", 4),
+            indirect: gpu.indirect("block's workgroups, indirect"),
         })
     }
 
@@ -134,12 +143,19 @@ impl<const D: usize> DeviceCells<D> {
                 &self.block_sum,
                 &self.sorted,
                 &self.rank,
+                &self.bounds,
+                &self.block_groups,
             ],
         );
-        let (n, cells) = (self.grid.n, self.grid.cells);
-        let items = [n, n, cells, 1, cells, n, cells, n];
-        for (pipeline, items) in self.passes.pipelines.iter().zip(items) {
-            Gpu::dispatch(encoder, pipeline, &group, items);
+        for (pipeline, over) in self.passes.pipelines.iter().zip(OVER) {
+            match over {
+                Over::Particles => Gpu::dispatch(encoder, pipeline, &group, self.grid.n),
+                Over::One | Over::FindBlock => Gpu::dispatch(encoder, pipeline, &group, 1),
+                Over::Block => Gpu::dispatch_indirect(encoder, pipeline, &group, &self.indirect),
+            }
+            if over == Over::FindBlock {
+                encoder.copy_buffer_to_buffer(&self.block_groups, 0, &self.indirect, 0, Some(12));
+            }
         }
     }
 
@@ -160,4 +176,44 @@ impl<const D: usize> DeviceCells<D> {
     pub fn rank(&self, gpu: &Gpu) -> Vec<u32> {
         gpu.read(&self.rank, self.grid.n as usize)
     }
+}
+
+/// The grid of a cell list over `[lo, hi]` finding the particles within
+/// `radius`, periodic along x over `period` where given; an error where the
+/// box has more cells than the device's grid may.
+pub(super) fn grid<const D: usize>(
+    (lo, hi): (Vector<D>, Vector<D>),
+    (radius, period): (Real, Option<Real>),
+) -> Result<Grid, String> {
+    let cell_size = radius / REACH as Real;
+    let mut grid = Grid {
+        dims: [1; 3],
+        extent: [1; 3],
+        ..Grid::default()
+    };
+    let mut cells = 1usize;
+    for a in 0..D {
+        grid.dims[a] = (((hi[a] - lo[a]) / cell_size).ceil() as u32).max(1);
+        grid.extent[a] = grid.dims[a];
+        grid.origin[a] = lo[a];
+        grid.inv_cell[a] = 1.0 / cell_size;
+    }
+    if let Some(length) = period {
+        let along = (length / cell_size).floor() as u32;
+        grid.dims[0] = along;
+        grid.extent[0] = along;
+        grid.inv_cell[0] = along as Real / length;
+        grid.periodic = 1;
+        grid.period = along as Real / grid.inv_cell[0];
+    }
+    for a in 0..D {
+        cells = cells.saturating_mul(grid.dims[a] as usize);
+    }
+    if cells > MAX_CELLS {
+        return Err(format!(
+            "a box of {cells} cells (the device's cell list holds buffers for the whole box, at most {MAX_CELLS})"
+        ));
+    }
+    grid.cells = cells as u32;
+    Ok(grid)
 }

@@ -10,9 +10,10 @@
 //! Landed so far: the device (`Gpu`), the neighbour sort by cell
 //! (`cells::DeviceCells`, the CPU's order exactly) and the soil pair sums
 //! (`rates::DeviceRates`) with the wall images, and the whole step of a
-//! tank case (`step::DeviceIntegrator`): `talus run --device gpu`. Field
-//! cases (the terrain contact, the hazard maps) are CPU only so far
-//! (`step::missing`).
+//! case (`step::DeviceIntegrator`), tank or field (the terrain contact and
+//! the basal law over the map, `terrain`): `talus run --device gpu`. The
+//! hazard maps of a field case are still taken on the host, from the soil
+//! brought back every step (`run`).
 //!
 //! Without a GPU, the software Vulkan device of Mesa (lavapipe; Debian's
 //! `mesa-vulkan-drivers` and `libvulkan1`) runs the same shaders on the
@@ -21,8 +22,10 @@
 pub mod cells;
 pub mod rates;
 pub mod step;
+mod terrain;
 
 use crate::case::Case;
+use crate::integrator::Parameters;
 use crate::scene::Scene;
 use crate::simulation::Simulation;
 use crate::space::{InDimension, dispatch};
@@ -201,6 +204,18 @@ impl Gpu {
         })
     }
 
+    /// A buffer of the three workgroup counts of an indirect dispatch,
+    /// copied in from a buffer a pass wrote.
+    fn indirect(&self, label: &str) -> wgpu::Buffer {
+        self.count(16);
+        self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: 16,
+            usage: wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        })
+    }
+
     fn count(&self, bytes: u64) {
         self.allocated.set(self.allocated.get() + bytes);
     }
@@ -259,6 +274,20 @@ impl Gpu {
         pass.dispatch_workgroups(items.div_ceil(WORKGROUP).max(1), 1, 1);
     }
 
+    /// Records a dispatch of `pipeline` over the workgroups `groups` holds
+    /// (written by an earlier pass) into `encoder`.
+    fn dispatch_indirect(
+        encoder: &mut wgpu::CommandEncoder,
+        pipeline: &wgpu::ComputePipeline,
+        group: &wgpu::BindGroup,
+        groups: &wgpu::Buffer,
+    ) {
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, group, &[]);
+        pass.dispatch_workgroups_indirect(groups, 0);
+    }
+
     fn encoder(&self) -> wgpu::CommandEncoder {
         self.device.create_command_encoder(&Default::default())
     }
@@ -269,20 +298,23 @@ impl Gpu {
 }
 
 /// Whether the device can run `case`: the adapter's name, or an error that
-/// says there is none or what of the case the device lacks.
+/// says there is none or that the case's box is more than the device's
+/// cell list holds.
 pub fn check(case: &Case) -> anyhow::Result<String> {
-    struct Lacks<'a>(&'a Case);
-    impl InDimension for Lacks<'_> {
-        type Output = anyhow::Result<Option<&'static str>>;
+    struct Fits<'a>(&'a Case);
+    impl InDimension for Fits<'_> {
+        type Output = anyhow::Result<()>;
         fn call<const D: usize>(self) -> Self::Output {
             let scene = Scene::build(self.0).map_err(anyhow::Error::msg)?;
-            Ok(step::missing(&Simulation::<D>::new(self.0.clone(), scene)))
+            let sim = Simulation::<D>::new(self.0.clone(), scene);
+            let period = Parameters::<D>::of(self.0).period;
+            cells::grid::<D>((sim.lo, sim.hi), (sim.kernel.support(), period))
+                .map_err(|e| anyhow::anyhow!("{}", step::too_big(&e)))?;
+            Ok(())
         }
     }
     let gpu = Gpu::open()?;
-    if let Some(what) = dispatch(case.dimension, Lacks(case))? {
-        anyhow::bail!("{}", step::lacks(what));
-    }
+    dispatch(case.dimension, Fits(case))?;
     Ok(gpu.name)
 }
 

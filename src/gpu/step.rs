@@ -33,6 +33,8 @@ struct Constants {
     catch: [u32; 3],
     mu_i: u32,
     periodic: u32,
+    terrain_contact: u32,
+    pad: u32,
     dt: f64,
     keep_half: f64,
     keep_full: f64,
@@ -44,7 +46,7 @@ struct Constants {
     min_density_ratio: f64,
     law_params: [f64; 4],
     pore_pressure_ratio: f64,
-    bed_share: f64,
+    stage_pore_pressure_ratio: f64,
     interior: [f64; 3],
     dx: f64,
     cfl: f64,
@@ -59,7 +61,7 @@ struct Constants {
 /// A basal law as the shader reads it: its code and parameters
 /// (`effective_mu` and `slide` of `shaders/step.wgsl`). Every law must have
 /// its arm here: a new law does not compile until the device has it.
-fn law_code(law: Option<FrictionLaw>) -> (u32, [f64; 4]) {
+pub(super) fn law_code(law: Option<FrictionLaw>) -> (u32, [f64; 4]) {
     match law {
         None => (0, [0.0; 4]),
         Some(FrictionLaw::Coulomb { mu, .. }) => (1, [mu, 0.0, 0.0, 0.0]),
@@ -127,16 +129,10 @@ fn fit_code(fit: DpFit) -> f64 {
     }
 }
 
-/// What of a simulation the device does not have yet, if anything.
-pub fn missing<const D: usize>(sim: &Simulation<D>) -> Option<&'static str> {
-    sim.site
-        .is_some()
-        .then_some("field cases (the terrain contact)")
-}
-
-/// The error of a case that needs `what`, which the device lacks.
-pub fn lacks(what: &str) -> String {
-    format!("the GPU path does not have {what} yet: run it with --device cpu")
+/// The error of a case whose box needs more cells (`what`) than the
+/// device's cell list holds.
+pub fn too_big(what: &str) -> String {
+    format!("the device cannot hold the case's cell list: {what}; run it with --device cpu")
 }
 
 /// The owner of the device's step: its passes, the pair sums, the two
@@ -149,6 +145,8 @@ pub struct DeviceIntegrator<const D: usize> {
     constants: Constants,
     constants_buffer: wgpu::Buffer,
     materials: wgpu::Buffer,
+    /// The ground (`terrain::table`).
+    terrain: wgpu::Buffer,
     soil: DeviceSoil,
     a: DeviceState,
     b: DeviceState,
@@ -163,13 +161,14 @@ pub struct DeviceIntegrator<const D: usize> {
 }
 
 /// The entry points of `shaders/step.wgsl`, in the order of `Pass`.
-const PASSES: [&str; 9] = [
+const PASSES: [&str; 10] = [
     "time_step",
     "reduce_time_step",
     "final_time_step",
     "start_loads",
     "half_step",
     "full_step",
+    "terrain_contact",
     "tank_contact",
     "check",
     "finish",
@@ -183,20 +182,16 @@ enum Pass {
     StartLoads,
     HalfStep,
     FullStep,
+    TerrainContact,
     TankContact,
     Check,
     Finish,
 }
 
 impl<const D: usize> DeviceIntegrator<D> {
-    /// The device's integrator of `sim`, its soil uploaded; an error names
-    /// what of the case the device does not have yet.
+    /// The device's integrator of `sim`, its soil uploaded; an error where
+    /// the device cannot hold the case's cell list (`too_big`).
     pub fn new(gpu: &Gpu, sim: &Simulation<D>) -> Result<Self, String> {
-        let lacks =
-            |what: &str| format!("the GPU path does not have {what} yet: run it with --device cpu");
-        if let Some(what) = missing(sim) {
-            return Err(lacks(what));
-        }
         let params = Parameters::<D>::of(sim.case());
         let model = Integrator::model(&params, sim);
         let friction_walls = sim
@@ -211,7 +206,7 @@ impl<const D: usize> DeviceIntegrator<D> {
             &sim.walls,
             (n, friction_walls, params.period),
         )
-        .map_err(|what| lacks(&what))?;
+        .map_err(|what| too_big(&what))?;
         let h = sim.kernel.h();
         let nu = sim
             .materials
@@ -224,12 +219,7 @@ impl<const D: usize> DeviceIntegrator<D> {
             relax_isolated: params.relax_isolated as u32,
             h,
             min_density_ratio: params.min_density_ratio,
-            // A tank's share is one value, whatever the wall's normal (field
-            // cases, with a share by tilt, are the CPU's: `missing`).
-            bed_share: params
-                .bed_share
-                .as_ref()
-                .map_or(0.0, |s| s.at(&crate::space::Vector::<D>::zeros())),
+            terrain_contact: sim.site.is_some() as u32,
             dx: params.dx,
             cfl: params.cfl,
             force_factor: params.force_factor,
@@ -252,14 +242,20 @@ impl<const D: usize> DeviceIntegrator<D> {
             constants.lo[a] = sim.lo[a];
             constants.hi[a] = sim.hi[a];
         }
-        let src = source::<D>(include_str!("shaders/step.wgsl"));
+        let src = source::<D>(concat!(
+            include_str!("shaders/step.wgsl"),
+            include_str!("shaders/terrain.wgsl")
+        ));
+        let terrain =
+            super::terrain::table(sim.site.as_ref(), params.bed_share.as_ref(), params.dx);
         let groups = (n as u32).div_ceil(super::WORKGROUP) as usize;
         Ok(Self {
             rates,
-            passes: gpu.passes(&src, &PASSES, 22),
+            passes: gpu.passes(&src, &PASSES, 23),
             constants,
             constants_buffer: gpu.buffer("step", &[constants]),
             materials: gpu.buffer("materials", &material_table(&sim.materials)),
+            terrain: gpu.buffer("terrain", &terrain),
             soil: DeviceSoil::upload(gpu, &sim.soil),
             a: DeviceState::upload(gpu, &sim.soil.state),
             b: DeviceState::upload(gpu, &sim.soil.state),
@@ -305,6 +301,7 @@ impl<const D: usize> DeviceIntegrator<D> {
                 &self.bad,
                 &self.result,
                 &self.rates.viscous,
+                &self.terrain,
             ],
         )
     }
@@ -335,6 +332,7 @@ impl<const D: usize> DeviceIntegrator<D> {
             .map(|law| r_u.map_or(law, |r| law.with_pore_pressure_ratio(r)));
         (self.constants.law, self.constants.law_params) = law_code(law);
         self.constants.pore_pressure_ratio = law.map_or(0.0, |l| l.pore_pressure_ratio());
+        self.constants.stage_pore_pressure_ratio = r_u.unwrap_or(-1.0);
     }
 
     /// Advances one time step ending at `limit` or before, as
@@ -374,7 +372,11 @@ impl<const D: usize> DeviceIntegrator<D> {
             &[TimeStep, ReduceTimeStep, FinalTimeStep, HalfStep],
         );
         self.rates.record(gpu, &mut encoder, &self.soil, &self.b);
-        self.record(gpu, &mut encoder, &[FullStep, TankContact, Check, Finish]);
+        self.record(
+            gpu,
+            &mut encoder,
+            &[FullStep, TerrainContact, TankContact, Check, Finish],
+        );
         gpu.submit(encoder);
         let [dt, lands_on, bad] = gpu.read::<f64>(&self.result, 3)[..] else {
             unreachable!("three numbers")
@@ -383,8 +385,7 @@ impl<const D: usize> DeviceIntegrator<D> {
             return Err(Diverged(format!("time step is {dt} at t = {}", sim.time)));
         }
         if bad != u32::MAX as f64 {
-            let next = self.b.download::<D>(gpu, self.n, false);
-            integrator::check(&next, sim)?;
+            self.leave_terrain_or_stop(gpu, sim)?;
         }
         std::mem::swap(&mut self.a, &mut self.b);
         sim.time = if lands_on >= 0.0 {
@@ -395,6 +396,32 @@ impl<const D: usize> DeviceIntegrator<D> {
         sim.steps += 1;
         sim.dt = dt;
         Ok(())
+    }
+
+    /// The check has found a particle outside the box: in a field case,
+    /// those that have left the terrain are removed as on the CPU
+    /// (`integrator::drop_off_terrain`, rare: a few times a run) and the
+    /// device's buffers made anew for the soil left; then the rest is
+    /// checked. On divergence the soil is left at the step's start.
+    fn leave_terrain_or_stop(
+        &mut self,
+        gpu: &Gpu,
+        sim: &mut Simulation<D>,
+    ) -> Result<(), Diverged> {
+        let load = self.friction_walls && self.loads_started;
+        let mut next = self.b.download::<D>(gpu, self.n, load);
+        if sim.site.is_some() {
+            sim.soil.state = self.a.download::<D>(gpu, self.n, load);
+            if integrator::drop_off_terrain(&mut next, sim).is_some() {
+                let checked = integrator::check(&next, sim);
+                if checked.is_ok() {
+                    sim.soil.state = next;
+                }
+                *self = Self::new(gpu, sim).map_err(Diverged)?;
+                return checked;
+            }
+        }
+        integrator::check(&next, sim)
     }
 
     /// Brings the device's soil back into `sim` (the state of its clock).

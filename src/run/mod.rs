@@ -301,8 +301,9 @@ impl<'a, const D: usize> Runner<'a, D> {
             let t = self.sim.time;
             let frame = t >= self.next_output * (1.0 - 1e-9) || t >= end * (1.0 - 1e-12);
             let checkpoint = last_checkpoint.elapsed().as_secs_f64() >= every;
-            // A field report takes every step (its hazard maps): the device
-            // does not run field cases yet (`gpu::step::missing`).
+            // A field report takes every step (its hazard maps): on the
+            // device the soil comes back every step for them (measured in
+            // docs/gpu.md; the maps on the device are still to do).
             if stop == Some(t) || frame || checkpoint || self.sim.site.is_some() {
                 self.stepper.sync(&mut self.sim);
             }

@@ -14,7 +14,7 @@ use crate::space::{Real, Vector};
 use std::path::Path;
 
 /// The terrain height over the plan.
-enum Ground {
+pub enum Ground {
     Dem(Raster),
     Profile {
         profile: Vec<[Real; 2]>,
@@ -89,10 +89,11 @@ impl Ground {
 /// what the release cuts out of it): the surface the terrain particles lie
 /// under, and the one the integrator's terrain contact keeps the soil above.
 pub struct Bed<const D: usize> {
-    ground: Ground,
-    mass: Mass<D>,
+    pub(crate) ground: Ground,
+    pub(crate) mass: Mass,
     /// The erodible layer's depth under the mass's bed (0 where there is none).
-    erodible: Option<Box<dyn Field<D>>>,
+    pub(crate) erodible: Option<ErodibleDepth>,
+    dimension: std::marker::PhantomData<[(); D]>,
 }
 
 /// The solid bed: under the mass and under the erodible layer.
@@ -111,7 +112,7 @@ impl<const D: usize> Bed<D> {
         erodible: Option<&Erodible>,
     ) -> Result<Self, String> {
         let ground = Ground::read(terrain)?;
-        let mass = Mass::new(release, &ground)?;
+        let mass = Mass::new::<D>(release, &ground)?;
         let erodible = match erodible {
             Some(e) => Some(erodible_depth::<D>(e, &ground)?),
             None => None,
@@ -120,6 +121,7 @@ impl<const D: usize> Bed<D> {
             ground,
             mass,
             erodible,
+            dimension: std::marker::PhantomData,
         })
     }
 
@@ -143,10 +145,7 @@ impl<const D: usize> Bed<D> {
     /// (0 where there is none), None off the terrain.
     pub fn erodible_at(&self, plan: &Vector<D>) -> Option<(Real, Real)> {
         let (bed, _) = self.release_at(plan)?;
-        let d = self
-            .erodible
-            .as_ref()
-            .map_or(0.0, |e| e.at(plan).unwrap_or(0.0).max(0.0));
+        let d = self.erodible.as_ref().map_or(0.0, |e| e.at(plan).max(0.0));
         Some((bed - d, d))
     }
 
@@ -162,17 +161,62 @@ impl<const D: usize> Bed<D> {
 /// The release: its thickness over the plan (0 where there is none), and
 /// whether it is cut out of the terrain (a depth below the DEM surface) or
 /// placed on it.
-struct Mass<const D: usize> {
-    thickness: Box<dyn Field<D>>,
-    cut_out: bool,
+pub struct Mass {
+    pub thickness: Thickness,
+    pub cut_out: bool,
+}
+
+/// The release's thickness over the plan, as data (so that the device's
+/// terrain contact, `gpu::terrain`, evaluates the same bed).
+pub enum Thickness {
+    /// `release.thickness`: the value of the raster's cell (0 off it).
+    Raster(Raster),
+    /// `release.thickness_profile` along x, 0 outside it and, in 3D,
+    /// outside the band `across` of y where given.
+    Profile {
+        table: Vec<[Real; 2]>,
+        across: Option<[Real; 2]>,
+    },
+    /// `release.after`: how far the DEM (`before`) lies above the surface
+    /// after the event (bilinear both, 0 where it does not or after has
+    /// no data).
+    After { before: Raster, after: Raster },
+    /// `release.uniform_depth` (`raster` None) or `release.depth` (its
+    /// cell's value times `scale`, +-1: a depth or an elevation change), `scale`
+    /// itself for a uniform depth; inside the marked cells of `polygon`
+    /// only, where given.
+    Depth {
+        raster: Option<Raster>,
+        scale: Real,
+        polygon: Option<Raster>,
+    },
+}
+
+/// The erodible layer's depth over the plan (0 where there is none).
+pub enum ErodibleDepth {
+    /// `erodible.depth`: the value of the raster's cell.
+    Raster(Raster),
+    /// `erodible.depth_profile` along x.
+    Profile(Vec<[Real; 2]>),
+}
+
+impl ErodibleDepth {
+    fn at<const D: usize>(&self, plan: &Vector<D>) -> Real {
+        match self {
+            ErodibleDepth::Raster(d) => Cells(d).at(plan).unwrap_or(0.0),
+            ErodibleDepth::Profile(table) => Table {
+                points: table,
+                axis: 0,
+            }
+            .at(plan)
+            .unwrap_or(0.0),
+        }
+    }
 }
 
 /// The erodible layer's depth over the plan, from its raster (cells with
 /// depth must lie on the terrain) or its profile.
-fn erodible_depth<const D: usize>(
-    e: &Erodible,
-    ground: &Ground,
-) -> Result<Box<dyn Field<D>>, String> {
+fn erodible_depth<const D: usize>(e: &Erodible, ground: &Ground) -> Result<ErodibleDepth, String> {
     if let Some(path) = &e.depth {
         let key = "erodible.depth";
         let d = read(path, key)?;
@@ -183,22 +227,13 @@ fn erodible_depth<const D: usize>(
                 path.display()
             ));
         }
-        return Ok(Box::new(move |p: &Vector<D>| {
-            Some(Cells(&d).at(p).unwrap_or(0.0))
-        }));
+        return Ok(ErodibleDepth::Raster(d));
     }
     let table = e
         .depth_profile
         .clone()
         .expect("validated: a depth or a profile");
-    Ok(Box::new(move |p: &Vector<D>| {
-        Table {
-            points: &table,
-            axis: 0,
-        }
-        .at(p)
-        .or(Some(0.0))
-    }))
+    Ok(ErodibleDepth::Profile(table))
 }
 
 /// Reads the raster of `key`; heights, thicknesses and depths (every raster
@@ -256,18 +291,18 @@ fn inside_terrain<const D: usize>(
     Ok(())
 }
 
-impl<const D: usize> Mass<D> {
-    fn new(r: &Release, ground: &Ground) -> Result<Mass<D>, String> {
+impl Mass {
+    fn new<const D: usize>(r: &Release, ground: &Ground) -> Result<Mass, String> {
         let raster = |path: &Path, key: &str| -> Result<Raster, String> {
             let raster = read(path, key)?;
             inside_terrain::<D>(&raster, key, path, ground)?;
             Ok(raster)
         };
-        let on_top = |thickness: Box<dyn Field<D>>| Mass {
+        let on_top = |thickness| Mass {
             thickness,
             cut_out: false,
         };
-        let cut_out = |thickness: Box<dyn Field<D>>| Mass {
+        let cut_out = |thickness| Mass {
             thickness,
             cut_out: true,
         };
@@ -279,12 +314,9 @@ impl<const D: usize> Mass<D> {
                     path.display()
                 ));
             }
-            return Ok(on_top(Box::new(move |p: &Vector<D>| {
-                Some(Cells(&t).at(p).unwrap_or(0.0))
-            })));
+            return Ok(on_top(Thickness::Raster(t)));
         }
         if let Some(table) = &r.thickness_profile {
-            let (table, across) = (table.clone(), r.across);
             let (first, last) = (table[0][0], table[table.len() - 1][0]);
             let (lo, hi) = ground.plan_box::<D>();
             if first < lo[0] || last > hi[0] {
@@ -293,47 +325,36 @@ impl<const D: usize> Mass<D> {
                     lo[0], hi[0]
                 ));
             }
-            return Ok(on_top(Box::new(move |p: &Vector<D>| {
-                let across_ok = across.is_none_or(|[y0, y1]| (y0..=y1).contains(&p[1]));
-                let along = Table {
-                    points: &table,
-                    axis: 0,
-                };
-                Some(if across_ok {
-                    along.at(p).unwrap_or(0.0)
-                } else {
-                    0.0
-                })
-            })));
+            return Ok(on_top(Thickness::Profile {
+                table: table.clone(),
+                across: r.across,
+            }));
         }
         if let Some(path) = &r.after {
             let after = read(path, "release.after")?;
             let Ground::Dem(before) = ground else {
                 unreachable!("validated: `after` needs a DEM")
             };
-            let before = before.clone();
-            return Ok(cut_out(Box::new(move |p: &Vector<D>| {
-                let b = Bilinear(&before).at(p)?;
-                Some(Bilinear(&after).at(p).map_or(0.0, |a| (b - a).max(0.0)))
-            })));
+            return Ok(cut_out(Thickness::After {
+                before: before.clone(),
+                after,
+            }));
         }
         let polygon = match &r.polygon {
             Some(path) => Some(raster(path, "release.polygon")?),
             None => None,
         };
-        let inside = move |p: &Vector<D>| match &polygon {
-            Some(poly) => Cells(poly).at(p).is_some_and(|v| v != 0.0),
-            None => true,
-        };
         if let Some(depth) = r.uniform_depth {
-            return Ok(cut_out(Box::new(move |p: &Vector<D>| {
-                Some(if inside(p) { depth } else { 0.0 })
-            })));
+            return Ok(cut_out(Thickness::Depth {
+                raster: None,
+                scale: depth,
+                polygon,
+            }));
         }
         let path = r.depth.as_ref().expect("validated: one kind of release");
         let d = raster(path, "release.depth")?;
         let finite = || d.values.iter().filter(|v| v.is_finite());
-        let sign = if finite().all(|v| *v <= 0.0) {
+        let scale = if finite().all(|v| *v <= 0.0) {
             -1.0
         } else if finite().all(|v| *v >= 0.0) {
             1.0
@@ -344,16 +365,56 @@ impl<const D: usize> Mass<D> {
                 path.display()
             ));
         };
-        Ok(cut_out(Box::new(move |p: &Vector<D>| {
-            let depth = Cells(&d).at(p).unwrap_or(0.0) * sign;
-            Some(if inside(p) { depth } else { 0.0 })
-        })))
+        Ok(cut_out(Thickness::Depth {
+            raster: Some(d),
+            scale,
+            polygon,
+        }))
     }
 
     /// The bed (the surface the mass lies on) and the thickness at `plan`.
-    fn at(&self, ground: &Ground, plan: &Vector<D>) -> Option<(Real, Real)> {
+    fn at<const D: usize>(&self, ground: &Ground, plan: &Vector<D>) -> Option<(Real, Real)> {
         let z = Field::<D>::at(ground, plan)?;
-        let t = self.thickness.at(plan).unwrap_or(0.0).max(0.0);
+        let t = self.thickness.at(plan).max(0.0);
         Some((if self.cut_out { z - t } else { z }, t))
+    }
+}
+
+impl Thickness {
+    /// The thickness at `plan` (0 where the release has none).
+    fn at<const D: usize>(&self, plan: &Vector<D>) -> Real {
+        match self {
+            Thickness::Raster(t) => Cells(t).at(plan).unwrap_or(0.0),
+            Thickness::Profile { table, across } => {
+                let across_ok = across.is_none_or(|[y0, y1]| (y0..=y1).contains(&plan[1]));
+                let along = Table {
+                    points: table,
+                    axis: 0,
+                };
+                if across_ok {
+                    along.at(plan).unwrap_or(0.0)
+                } else {
+                    0.0
+                }
+            }
+            Thickness::After { before, after } => Bilinear(before).at(plan).map_or(0.0, |b| {
+                Bilinear(after)
+                    .at(plan)
+                    .map_or(0.0, |a: Real| (b - a).max(0.0))
+            }),
+            Thickness::Depth {
+                raster,
+                scale,
+                polygon,
+            } => {
+                let inside = polygon
+                    .as_ref()
+                    .is_none_or(|poly| Cells(poly).at(plan).is_some_and(|v| v != 0.0));
+                let depth = raster
+                    .as_ref()
+                    .map_or(1.0, |d| Cells(d).at(plan).unwrap_or(0.0));
+                if inside { depth * scale } else { 0.0 }
+            }
+        }
     }
 }

@@ -155,6 +155,21 @@ impl FrictionMap {
         })
     }
 
+    /// The distinct laws over the map.
+    pub fn palette(&self) -> &[FrictionLaw] {
+        &self.palette
+    }
+
+    /// The palette's index of each cell's law, cells as `grid`'s.
+    pub fn index(&self) -> &[u32] {
+        &self.index
+    }
+
+    /// The grid of the map (the DEM's).
+    pub fn grid(&self) -> &Raster {
+        &self.grid
+    }
+
     /// The law at a particle at `x` (its plan position), `base` off the grid.
     #[inline]
     pub fn law_at<const D: usize>(&self, base: FrictionLaw, x: &Vector<D>) -> FrictionLaw {

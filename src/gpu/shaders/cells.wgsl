@@ -17,6 +17,10 @@
 @group(0) @binding(6) var<storage, read_write> block_sum: array<u32>;
 @group(0) @binding(7) var<storage, read_write> sorted: array<u32>;
 @group(0) @binding(8) var<storage, read_write> rank: array<u32>;
+// The least and largest cell coordinates of the particles (lo, then hi).
+@group(0) @binding(9) var<storage, read_write> bounds: array<atomic<u32>, 6>;
+// The workgroups of the passes over the block's cells (an indirect dispatch).
+@group(0) @binding(10) var<storage, read_write> block_groups: array<u32, 3>;
 
 // Cell coordinates, clamped to the box (CellList::coords).
 @compute @workgroup_size(WORKGROUP)
@@ -31,6 +35,48 @@ fn coords(@builtin(global_invocation_id) id: vec3<u32>) {
         let c = u32(floor(f));
         coord[i * D + a] = c;
     }
+}
+
+// The bounds of the particles' cell coordinates.
+@compute @workgroup_size(WORKGROUP)
+fn bounds_of(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if i >= grid.n {
+        return;
+    }
+    for (var a = 0u; a < D; a++) {
+        atomicMin(&bounds[a], coord[i * D + a]);
+        atomicMax(&bounds[3u + a], coord[i * D + a]);
+    }
+}
+
+// The block of cells the particles occupy (CellList::build): its first
+// cell, extent and cell count (the whole period along a periodic x; one
+// cell without particles), the workgroups of the passes over it; the
+// bounds reset for the next build.
+@compute @workgroup_size(1)
+fn occupied_block() {
+    var cells = 1u;
+    for (var a = 0u; a < D; a++) {
+        var lo = atomicLoad(&bounds[a]);
+        var hi = atomicLoad(&bounds[3u + a]);
+        if grid.n == 0u {
+            lo = 0u;
+        }
+        if a == 0u && grid.periodic == 1u {
+            lo = 0u;
+            hi = grid.dims[0] - 1u;
+        }
+        grid.first[a] = lo;
+        grid.extent[a] = max(hi, lo) - lo + 1u;
+        cells = cells * grid.extent[a];
+        atomicStore(&bounds[a], 4294967295u);
+        atomicStore(&bounds[3u + a], 0u);
+    }
+    grid.cells = cells;
+    block_groups[0] = max((cells + WORKGROUP - 1u) / WORKGROUP, 1u);
+    block_groups[1] = 1u;
+    block_groups[2] = 1u;
 }
 
 // Each particle's cell in the block, counted.

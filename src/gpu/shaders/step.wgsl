@@ -1,7 +1,8 @@
 // The time step on the device (gpu::step): the stable time step's
 // reduction, the midpoint scheme's two sub-steps with the Drucker-Prager
 // stress update and basal friction (integrator::advance), the tank's
-// contact (boundary::contact::tank) and the check of the new state
+// contact (boundary::contact::tank) or a field's terrain contact
+// (boundary::contact::terrain) and the check of the new state
 // (integrator::Integrator::check). State A is the step's start y_n, state
 // B the half step, then the next step.
 
@@ -23,6 +24,9 @@ struct Step {
     mu_i: u32,
     // 1: x is periodic over `period` (no end walls).
     periodic: u32,
+    // 1: a field case's terrain contact (the bed of `terrain`).
+    terrain_contact: u32,
+    pad: u32,
     // The step dt, and exp(-dt'/T) of each sub-step dt' (half, full), as
     // final_time_step sets them.
     dt: f64,
@@ -39,8 +43,8 @@ struct Step {
     // The law's parameters (gpu::step::law) and its pore pressure ratio.
     law_params: array<f64, 4>,
     pore_pressure_ratio: f64,
-    // The bed's share on the lattice (0: no stresses on the bed).
-    bed_share: f64,
+    // The pore pressure ratio a stage has set (-1: none), over the map's.
+    stage_pore_pressure_ratio: f64,
     interior: array<f64, 3>,
     dx: f64,
     cfl: f64,
@@ -88,6 +92,9 @@ struct Step {
 @group(0) @binding(20) var<storage, read_write> result: array<f64, 3>;
 // mu(I): each particle's viscous stress and kinematic viscosity (gpu::rates).
 @group(0) @binding(21) var<storage, read_write> viscous: array<f64>;
+// The ground: a field case's bed, the bed's share, the law over the map
+// (gpu::terrain, shaders/terrain.wgsl).
+@group(0) @binding(22) var<storage, read_write> terrain: array<f64>;
 
 const STRIDE: u32 = 2u + D * D + D;
 const MATERIAL: u32 = 24u;
@@ -374,9 +381,9 @@ fn effective_mu(law: u32, p: array<f64, 4>, r_u: f64, u: f64) -> f64 {
     return (1.0 - r_u) * mu;
 }
 
-// The velocity after friction over dt from a push N n on a particle of
-// density rho with bed share `basal` (FrictionLaw::slide).
-fn slide(v: array<f64, 3>, push: array<f64, 3>, basal: f64, rho: f64, dt: f64) -> array<f64, 3> {
+// The velocity after friction of `law` over dt from a push N n on a
+// particle of density rho with bed share `basal` (FrictionLaw::slide).
+fn slide(law: Law, v: array<f64, 3>, push: array<f64, 3>, basal: f64, rho: f64, dt: f64) -> array<f64, 3> {
     let n_push = norm(push);
     if n_push == 0.0 {
         return v;
@@ -397,11 +404,11 @@ fn slide(v: array<f64, 3>, push: array<f64, 3>, basal: f64, rho: f64, dt: f64) -
     }
     var turbulent: f64 = 0.0;
     var min_shear: f64 = 0.0;
-    if step.law == 4u {
-        turbulent = 9.81 * u * u / step.law_params[1];
-        min_shear = step.law_params[2];
+    if law.code == 4u {
+        turbulent = 9.81 * u * u / law.p[1];
+        min_shear = law.p[2];
     }
-    var stop = effective_mu(step.law, step.law_params, step.pore_pressure_ratio, u) * n_push;
+    var stop = effective_mu(law.code, law.p, law.r_u, u) * n_push;
     if min_shear > 0.0 {
         stop = stop + min_shear * basal / rho;
     }
@@ -476,12 +483,20 @@ fn advance(i: u32, full: bool) {
             }
             let ln = norm(loaded);
             if ln > 0.0 {
+                var x: array<f64, 3>;
+                for (var a = 0u; a < D; a++) {
+                    x[a] = x_a[i * D + a];
+                }
                 var basal: f64 = 0.0;
                 let c = contact[i * (D + 1u) + D];
-                if step.bed_share > 0.0 && c > 0.0 {
-                    basal = c / step.bed_share;
+                if has_share() && c > 0.0 {
+                    var n: array<f64, 3>;
+                    for (var a = 0u; a < D; a++) {
+                        n[a] = loaded[a] / ln;
+                    }
+                    basal = c / share_at(n);
                 }
-                v_new = slide(v_new, loaded, basal, rho_a[i], dt);
+                v_new = slide(law_at(x), v_new, loaded, basal, rho_a[i], dt);
             }
         }
     }
@@ -576,13 +591,60 @@ fn tank_contact(@builtin(global_invocation_id) id: vec3<u32>) {
         if catches[a] == 1u {
             var push: array<f64, 3>;
             push[a] = n[a] * -vn;
-            v = slide(v, push, 0.0, 1.0, 1.0);
+            v = slide(Law(step.law, step.law_params, step.pore_pressure_ratio), v, push, 0.0, 1.0, 1.0);
         } else if catches[a] == 2u {
             v = array<f64, 3>(0.0, 0.0, 0.0);
         }
         for (var b = 0u; b < D; b++) {
             v_b[i * D + b] = v[b];
         }
+    }
+}
+
+// A particle more than half a spacing under the terrain's bed put back at
+// that depth, its velocity into the ground taken out and, with a basal
+// law, the Coulomb impulse that goes with it (boundary::contact::terrain).
+@compute @workgroup_size(WORKGROUP)
+fn terrain_contact(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if i >= step.n || step.terrain_contact == 0u {
+        return;
+    }
+    let up = D - 1u;
+    var x: array<f64, 3>;
+    var v: array<f64, 3>;
+    for (var a = 0u; a < D; a++) {
+        x[a] = x_b[i * D + a];
+        v[a] = v_b[i * D + a];
+    }
+    let height = bed_at(x);
+    if !height.ok {
+        return;
+    }
+    let lowest = height.v - 0.5 * step.dx;
+    if x[up] >= lowest {
+        return;
+    }
+    x[up] = lowest;
+    x_b[i * D + up] = lowest;
+    let n = bed_normal(x, height.v);
+    var vn: f64 = 0.0;
+    for (var a = 0u; a < D; a++) {
+        vn = vn + v[a] * n[a];
+    }
+    if vn >= 0.0 {
+        return;
+    }
+    var push: array<f64, 3>;
+    for (var a = 0u; a < D; a++) {
+        v[a] = v[a] - n[a] * vn;
+        push[a] = n[a] * -vn;
+    }
+    if step.law != 0u {
+        v = slide(law_at(x), v, push, 0.0, 1.0, 1.0);
+    }
+    for (var a = 0u; a < D; a++) {
+        v_b[i * D + a] = v[a];
     }
 }
 
