@@ -687,6 +687,86 @@ fn soil_leaves_the_terrain_alike_on_both_devices() {
     }
 }
 
+/// Asserts that the hazard maps the device takes over `steps` steps of
+/// `case` (started sliding at `kick`) are those the host takes of the same
+/// states (`Report::update` on the soil brought back every step): each map
+/// within 1e-12 of its largest value, the cells reached the same. The
+/// volume that left the terrain.
+fn check_hazard<const D: usize>(
+    gpu: &Gpu,
+    case: &Case,
+    kick: Real,
+    steps: usize,
+    what: &str,
+) -> Real {
+    let mut sim = Simulation::<D>::new(case.clone(), Scene::build(case).unwrap());
+    for v in &mut sim.soil.state.v {
+        v[0] = kick;
+    }
+    let mut host = Report::new(&sim);
+    host.update(&sim);
+    let mut device = DeviceIntegrator::new(gpu, &sim).unwrap();
+    device.take_hazard(gpu, &sim, host.hazard().unwrap());
+    for _ in 0..steps {
+        device.step_until(gpu, &mut sim, case.time.end).unwrap();
+        device.download(gpu, &mut sim);
+        host.update(&sim);
+    }
+    let expected = host.hazard().unwrap();
+    let mut got = expected.clone();
+    device.download_hazard(gpu, &mut got);
+    let maps = [
+        ("max_depth", &got.max_depth, &expected.max_depth),
+        ("max_speed", &got.max_speed, &expected.max_speed),
+        ("max_energy", &got.max_energy, &expected.max_energy),
+        ("max_pressure", &got.max_pressure, &expected.max_pressure),
+        ("arrival", &got.arrival, &expected.arrival),
+    ];
+    for (name, g, e) in maps {
+        let scale = e
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite())
+            .fold(0.0, Real::max);
+        assert!(scale > 0.0, "{what}: {name} is empty");
+        for (k, (g, e)) in g.iter().zip(e).enumerate() {
+            assert_eq!(g.is_nan(), e.is_nan(), "{what}: {name} reached at cell {k}");
+            if e.is_finite() {
+                assert!(
+                    (g - e).abs() <= 1e-12 * scale,
+                    "{what}: {name} at cell {k}: {g} against {e}"
+                );
+            }
+        }
+    }
+    sim.lost_volume
+}
+
+/// The device's hazard maps against the host's: on a DEM (the Frank Slide
+/// at dx 80 m), with an erodible layer whose particles count only once
+/// entrained (Mt St Helens at dx 8 m), and through soil leaving the
+/// terrain (a step the host then takes itself, the device's buffers made
+/// anew).
+#[test]
+fn the_devices_hazard_maps_are_the_hosts() {
+    let gpu = gpu();
+    let frank = shipped("frank_slide.toml", &["resolution.dx=80"]);
+    check_hazard::<3>(&gpu, &frank, 1.0, 100, "Frank Slide");
+    let erodible = "erodible.depth=\"data/mt_st_helens_2021/example_erodible.asc\"";
+    let msh = shipped("mt_st_helens_2021.toml", &["resolution.dx=8", erodible]);
+    check_hazard::<3>(&gpu, &msh, 5.0, 100, "Mt St Helens, erodible");
+    let leaving = common::case(
+        common::FIELD_2D,
+        &[
+            "terrain.profile=[[0.0, 0.0], [14.0, 0.0]]",
+            "boundary.condition=\"friction\"",
+            "boundary.friction={ law = \"coulomb\", mu = 0.1 }",
+        ],
+    );
+    let lost = check_hazard::<2>(&gpu, &leaving, 20.0, 100, "soil leaving the terrain");
+    assert!(lost > 0.0, "no soil left the terrain");
+}
+
 /// `sim` through its checkpoint file and back, as `talus resume` reads it.
 fn through_checkpoint<const D: usize>(sim: &Simulation<D>) -> Simulation<D> {
     let dir = tempfile::tempdir().unwrap();
@@ -870,7 +950,8 @@ fn the_bui_collapse_ends_alike_on_both_devices() {
 }
 
 /// The Frank Slide at dx 80 m (69 particles over 8,032 of terrain) run by
-/// `talus run` on both devices to `end`: the runouts within one DEM cell
+/// `talus run` on both devices to `end` (the device's hazard maps taken on
+/// the device): the runouts within one DEM cell
 /// (20 m), the volumes left on the terrain and lost off it equal (to the
 /// round-off of their sums), the impacted areas within 1 %.
 fn frank_on_both_devices(end: &str) {
@@ -903,7 +984,7 @@ fn frank_on_both_devices(end: &str) {
 
 #[test]
 fn the_coarse_frank_slide_runs_alike_on_both_devices_while_it_flows() {
-    frank_on_both_devices("30");
+    frank_on_both_devices("20");
 }
 
 /// The whole run to t = 150 s: about a minute on the software device

@@ -11,15 +11,15 @@
 //! (`cells::DeviceCells`, the CPU's order exactly) and the soil pair sums
 //! (`rates::DeviceRates`) with the wall images, and the whole step of a
 //! case (`step::DeviceIntegrator`), tank or field (the terrain contact and
-//! the basal law over the map, `terrain`): `talus run --device gpu`. The
-//! hazard maps of a field case are still taken on the host, from the soil
-//! brought back every step (`run`).
+//! the basal law over the map, `terrain`; the hazard maps, `hazard`):
+//! `talus run --device gpu`.
 //!
 //! Without a GPU, the software Vulkan device of Mesa (lavapipe; Debian's
 //! `mesa-vulkan-drivers` and `libvulkan1`) runs the same shaders on the
 //! CPU, exactly but slowly: the tests use it.
 
 pub mod cells;
+pub mod hazard;
 pub mod rates;
 pub mod step;
 mod terrain;

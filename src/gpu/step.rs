@@ -11,12 +11,14 @@
 //! its own by cell every few steps for memory locality; the device's
 //! gather reads neighbours through the sorted index instead).
 
+use super::hazard::DeviceHazard;
 use super::rates::{DeviceRates, DeviceSoil, DeviceState};
 use super::{Gpu, Passes, source};
 use crate::boundary::FrictionLaw;
 use crate::boundary::contact::Catch;
 use crate::integrator::{self, Diverged, Integrator, Parameters};
 use crate::material::{DpFit, DruckerPrager};
+use crate::report::hazard::HazardMaps;
 use crate::simulation::Simulation;
 use crate::space::Real;
 
@@ -158,6 +160,8 @@ pub struct DeviceIntegrator<const D: usize> {
     /// Whether the normal loads have been started (the first step's push).
     loads_started: bool,
     stages_applied: usize,
+    /// A field case's hazard maps, where the device takes them.
+    hazard: Option<DeviceHazard>,
 }
 
 /// The entry points of `shaders/step.wgsl`, in the order of `Pass`.
@@ -270,6 +274,7 @@ impl<const D: usize> DeviceIntegrator<D> {
             friction_walls,
             stages_applied: sim.stages.applied(),
             params,
+            hazard: None,
         })
     }
 
@@ -377,6 +382,17 @@ impl<const D: usize> DeviceIntegrator<D> {
             &mut encoder,
             &[FullStep, TerrainContact, TankContact, Check, Finish],
         );
+        if let Some(hazard) = &mut self.hazard {
+            let cells = &self.rates.cells;
+            hazard.record(
+                gpu,
+                &mut encoder,
+                sim.time,
+                (&self.soil, &self.b.x, &self.b.v),
+                (&cells.grid_buffer, &cells.start, &cells.sorted),
+                &self.result,
+            );
+        }
         gpu.submit(encoder);
         let [dt, lands_on, bad] = gpu.read::<f64>(&self.result, 3)[..] else {
             unreachable!("three numbers")
@@ -384,9 +400,7 @@ impl<const D: usize> DeviceIntegrator<D> {
         if !dt.is_finite() {
             return Err(Diverged(format!("time step is {dt} at t = {}", sim.time)));
         }
-        if bad != u32::MAX as f64 {
-            self.leave_terrain_or_stop(gpu, sim)?;
-        }
+        let left = bad != u32::MAX as f64 && self.leave_terrain_or_stop(gpu, sim)?;
         std::mem::swap(&mut self.a, &mut self.b);
         sim.time = if lands_on >= 0.0 {
             lands_on
@@ -395,6 +409,10 @@ impl<const D: usize> DeviceIntegrator<D> {
         };
         sim.steps += 1;
         sim.dt = dt;
+        if let (true, Some(hazard)) = (left, &mut self.hazard) {
+            // The device's pass skipped the step; the host has its soil.
+            hazard.host_update(gpu, sim);
+        }
         Ok(())
     }
 
@@ -403,11 +421,12 @@ impl<const D: usize> DeviceIntegrator<D> {
     /// (`integrator::drop_off_terrain`, rare: a few times a run) and the
     /// device's buffers made anew for the soil left; then the rest is
     /// checked. On divergence the soil is left at the step's start.
+    /// Whether particles were removed (the soil is then `sim`'s).
     fn leave_terrain_or_stop(
         &mut self,
         gpu: &Gpu,
         sim: &mut Simulation<D>,
-    ) -> Result<(), Diverged> {
+    ) -> Result<bool, Diverged> {
         let load = self.friction_walls && self.loads_started;
         let mut next = self.b.download::<D>(gpu, self.n, load);
         if sim.site.is_some() {
@@ -417,11 +436,33 @@ impl<const D: usize> DeviceIntegrator<D> {
                 if checked.is_ok() {
                     sim.soil.state = next;
                 }
+                let hazard = self.hazard.take();
                 *self = Self::new(gpu, sim).map_err(Diverged)?;
-                return checked;
+                self.hazard = hazard;
+                return checked.map(|()| true);
             }
         }
-        integrator::check(&next, sim)
+        integrator::check(&next, sim).map(|()| false)
+    }
+
+    /// Takes a field case's hazard maps on the device from now on, started
+    /// from `maps` (the host's so far); none in a tank.
+    pub fn take_hazard(&mut self, gpu: &Gpu, sim: &Simulation<D>, maps: &HazardMaps) {
+        if let Some(site) = &sim.site {
+            self.hazard = Some(DeviceHazard::new(gpu, sim, &site.map, maps));
+        }
+    }
+
+    /// Whether the device takes the hazard maps (`take_hazard`).
+    pub fn takes_hazard(&self) -> bool {
+        self.hazard.is_some()
+    }
+
+    /// The device's hazard maps, read back into `maps` (where it takes them).
+    pub fn download_hazard(&self, gpu: &Gpu, maps: &mut HazardMaps) {
+        if let Some(hazard) = &self.hazard {
+            hazard.download(gpu, maps);
+        }
     }
 
     /// Brings the device's soil back into `sim` (the state of its clock).

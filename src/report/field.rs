@@ -39,6 +39,15 @@ impl FieldReport {
     }
 
     /// Takes the current state into the hazard maps.
+    /// The hazard maps so far.
+    pub fn hazard(&self) -> &HazardMaps {
+        &self.hazard
+    }
+
+    pub fn hazard_mut(&mut self) -> &mut HazardMaps {
+        &mut self.hazard
+    }
+
     pub fn update<const D: usize>(&mut self, sim: &Simulation<D>, site: &Site<D>) {
         let now = snapshot(sim, site);
         self.hazard.update(&now, sim.time);

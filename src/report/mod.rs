@@ -13,7 +13,7 @@ use crate::output::csv::SeriesRow;
 use crate::simulation::Simulation;
 use crate::space::Real;
 use field::FieldReport;
-use hazard::FieldResults;
+use hazard::{FieldResults, HazardMaps};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use tank::{TankReport, TimedProfile};
@@ -51,6 +51,22 @@ impl Report {
     pub fn update<const D: usize>(&mut self, sim: &Simulation<D>) {
         if let (Report::Field(r), Some(site)) = (self, &sim.site) {
             r.update(sim, site);
+        }
+    }
+
+    /// A field case's hazard maps so far (None in a tank).
+    pub fn hazard(&self) -> Option<&HazardMaps> {
+        match self {
+            Report::Field(r) => Some(r.hazard()),
+            Report::Tank(_) => None,
+        }
+    }
+
+    /// The same, to be replaced (by the device's).
+    pub fn hazard_mut(&mut self) -> Option<&mut HazardMaps> {
+        match self {
+            Report::Field(r) => Some(r.hazard_mut()),
+            Report::Tank(_) => None,
         }
     }
 

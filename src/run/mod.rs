@@ -80,12 +80,31 @@ impl<const D: usize> Stepper<D> {
         }
     }
 
-    /// Brings the soil into `sim` where the steps keep it elsewhere (the
-    /// device's memory), before anything reads it.
-    fn sync(&self, sim: &mut Simulation<D>) {
+    /// Brings the soil into `sim` and the hazard maps into `report` where
+    /// the steps keep them elsewhere (the device's memory), before
+    /// anything reads them.
+    fn sync(&self, sim: &mut Simulation<D>, report: &mut Report) {
         if let Stepper::Gpu(device) = self {
             device.1.download(&device.0, sim);
+            if let Some(maps) = report.hazard_mut() {
+                device.1.download_hazard(&device.0, maps);
+            }
         }
+    }
+
+    /// On the device, a field case's hazard maps are taken there from now
+    /// on, started from `report`'s.
+    fn take_hazard(&mut self, sim: &Simulation<D>, report: &Report) {
+        if let (Stepper::Gpu(device), Some(maps)) = (&mut *self, report.hazard()) {
+            let (gpu, integrator) = &mut **device;
+            integrator.take_hazard(gpu, sim, maps);
+        }
+    }
+
+    /// Whether the report's hazard maps are taken by the steps (on the
+    /// device), not by `Report::update`.
+    fn takes_hazard(&self) -> bool {
+        matches!(self, Stepper::Gpu(device) if device.1.takes_hazard())
     }
 
     /// What `summary.json` names the device by.
@@ -218,7 +237,7 @@ impl<'a, const D: usize> Runner<'a, D> {
             Ok(ended) => ended,
             Err(e) => (Status::Failed, Some(format!("{e:#}"))),
         };
-        self.stepper.sync(&mut self.sim);
+        self.stepper.sync(&mut self.sim, &mut self.report);
         let wall = self.wall_before + start.elapsed().as_secs_f64();
         let saved = self.checkpoint(wall);
         if status != Status::Failed {
@@ -283,6 +302,8 @@ impl<'a, const D: usize> Runner<'a, D> {
         let stops = case.output_stops();
         let mut last_checkpoint = Instant::now();
         let bar = progress_bar(end, self.opts.quiet);
+        self.stepper.take_hazard(&self.sim, &self.report);
+        let host_hazard = self.sim.site.is_some() && !self.stepper.takes_hazard();
         while self.sim.time < end * (1.0 - 1e-12) {
             if INTERRUPTED.load(Ordering::Relaxed) {
                 bar.finish_and_clear();
@@ -294,20 +315,21 @@ impl<'a, const D: usize> Runner<'a, D> {
                 .step_until(&mut self.sim, stop.unwrap_or(end).min(end));
             if let Err(d) = stepped {
                 bar.finish_and_clear();
-                self.stepper.sync(&mut self.sim);
+                self.stepper.sync(&mut self.sim, &mut self.report);
                 self.output("last_good")?;
                 return Ok((Status::Diverged, Some(d.0)));
             }
             let t = self.sim.time;
             let frame = t >= self.next_output * (1.0 - 1e-9) || t >= end * (1.0 - 1e-12);
             let checkpoint = last_checkpoint.elapsed().as_secs_f64() >= every;
-            // A field report takes every step (its hazard maps): on the
-            // device the soil comes back every step for them (measured in
-            // docs/gpu.md; the maps on the device are still to do).
-            if stop == Some(t) || frame || checkpoint || self.sim.site.is_some() {
-                self.stepper.sync(&mut self.sim);
+            // A field report takes every step (its hazard maps), on the
+            // device by the steps themselves.
+            if stop == Some(t) || frame || checkpoint || host_hazard {
+                self.stepper.sync(&mut self.sim, &mut self.report);
             }
-            self.report.update(&self.sim);
+            if !self.stepper.takes_hazard() {
+                self.report.update(&self.sim);
+            }
             if stop == Some(t) {
                 self.report.stop(&self.sim, t, &self.opts.out)?;
             }
