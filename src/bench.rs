@@ -18,6 +18,7 @@ use crate::files::atomic_write;
 use crate::gpu::Gpu;
 use crate::gpu::step::DeviceIntegrator;
 use crate::integrator::Integrator;
+use crate::report::Report;
 use crate::run::Device;
 use crate::scene::Scene;
 use crate::simulation::Simulation;
@@ -179,8 +180,23 @@ pub fn bui2008(dx: Real) -> Case {
     .expect("valid shipped case")
 }
 
+/// The shipped Yigong case at spacing `dx`: a field case (the profile
+/// terrain with its cross-section, inline in the case file, so the bench
+/// runs in any directory), whose rows take the hazard maps every step as a
+/// run does; at 16 m (the case's own) 68,445 moving particles over 482,537
+/// of terrain, the paper's size of moving mass.
+pub fn yigong_field(dx: Real) -> Case {
+    Case::parse(
+        include_str!("../cases/yigong.toml"),
+        "cases/yigong.toml",
+        Path::new("cases"),
+        &[format!("resolution.dx={dx}")],
+    )
+    .expect("valid shipped case")
+}
+
 /// The benchmark set: `quick` runs in well under a minute (for CI).
-/// With `device` a GPU, each tank case also runs on it (one host thread),
+/// With `device` a GPU, each case also runs on it (one host thread),
 /// after its CPU rows.
 pub fn jobs(quick: bool, threads: &[usize], device: Device) -> Vec<Job> {
     let cases = if quick {
@@ -188,6 +204,7 @@ pub fn jobs(quick: bool, threads: &[usize], device: Device) -> Vec<Job> {
             Job::new("bui2008 (4 dx)", bui2008(0.005), 100),
             Job::new("block3d 10k", block3d(10_000), 10),
             Job::new("yigong 70k/200k", yigong_size(200_000), 2),
+            Job::new("yigong field 64 m", yigong_field(64.0), 10),
         ]
     } else {
         let shuffled = Job {
@@ -209,6 +226,7 @@ pub fn jobs(quick: bool, threads: &[usize], device: Device) -> Vec<Job> {
             shuffled,
             Job::new("yigong 70k/1.4M", yigong_size(1_400_000), 10),
             Job::new("yigong 70k/2.8M", yigong_size(2_800_000), 10),
+            Job::new("yigong field 16 m", yigong_field(16.0), 10),
         ]
     };
     let mut out = Vec::new();
@@ -219,8 +237,7 @@ pub fn jobs(quick: bool, threads: &[usize], device: Device) -> Vec<Job> {
                 ..case.clone()
             });
         }
-        let tank = matches!(case.case.setup(), Setup::Tank { .. });
-        if device == Device::Gpu && tank && case.reorder {
+        if device == Device::Gpu && case.reorder {
             out.push(Job { device, ..case });
         }
     }
@@ -337,11 +354,14 @@ fn measure<const D: usize>(job: &Job) -> Row {
         integrator.reorder_interval = None;
     }
     let neighbours = integrator.mean_neighbours(&sim);
+    // A field case's hazard maps, taken every step as a run takes them.
+    let mut report = Report::new(&sim);
     integrator.step(&mut sim).expect("bench case runs"); // warm-up: allocations, thread start
     let start_time = sim.time;
     let start = Instant::now();
     for _ in 0..job.steps {
         integrator.step(&mut sim).expect("bench case runs");
+        report.update(&sim);
     }
     let wall = start.elapsed().as_secs_f64();
     let simulated = sim.time - start_time;
@@ -368,8 +388,9 @@ fn measure<const D: usize>(job: &Job) -> Row {
 }
 
 /// `measure` on the GPU: the same case, warm-up and steps, taken by the
-/// device's integrator (the soil stays on the device; the last step's
-/// read-back of three numbers ends the timing).
+/// device's integrator (the soil and a field case's hazard maps stay on
+/// the device; the last step's read-back of three numbers ends the
+/// timing).
 fn measure_on_device<const D: usize>(job: &Job) -> anyhow::Result<Row> {
     let scene = Scene::build(&job.case).expect("the bench's cases build");
     let mut sim = Simulation::<D>::new(job.case.clone(), scene);
@@ -377,6 +398,9 @@ fn measure_on_device<const D: usize>(job: &Job) -> anyhow::Result<Row> {
     let neighbours = Integrator::new(&sim).mean_neighbours(&sim);
     let gpu = Gpu::open()?;
     let mut device = DeviceIntegrator::new(&gpu, &sim).map_err(anyhow::Error::msg)?;
+    if let Some(maps) = Report::new(&sim).hazard() {
+        device.take_hazard(&gpu, &sim, maps);
+    }
     let end = sim.case().time.end;
     device.step_until(&gpu, &mut sim, end)?; // warm-up: shader compilation, first submission
     let start_time = sim.time;

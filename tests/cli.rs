@@ -498,8 +498,9 @@ fn quick_bench_writes_its_rows() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("pairs/s"));
     let rows: serde_json::Value = serde_json::from_str(&read(&json)).unwrap();
     let rows = rows.as_array().unwrap();
-    // Three cases (2D, 3D, 3D on a terrain) on 1 and 2 threads.
-    assert_eq!(rows.len(), 6);
+    // Four cases (2D, 3D, 3D on a flat terrain, the Yigong field case) on
+    // 1 and 2 threads.
+    assert_eq!(rows.len(), 8);
     for r in rows {
         assert!(r["particle_steps_per_s"].as_f64().unwrap() > 0.0);
         assert!(r["mean_neighbours"].as_f64().unwrap() > 10.0);
@@ -511,4 +512,9 @@ fn quick_bench_writes_its_rows() {
         .find(|r| r["case"] == "yigong 70k/200k")
         .unwrap();
     assert!(terrain["boundary"].as_u64().unwrap() > 2 * terrain["moving"].as_u64().unwrap());
+    let field = rows
+        .iter()
+        .find(|r| r["case"] == "yigong field 64 m")
+        .unwrap();
+    assert!(field["boundary"].as_u64().unwrap() > 10 * field["moving"].as_u64().unwrap());
 }
