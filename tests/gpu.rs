@@ -949,6 +949,25 @@ fn the_bui_collapse_ends_alike_on_both_devices() {
     bui_on_both_devices("1.0");
 }
 
+/// The 3D column of `cases/column3d.toml` at dx 10 mm (300 particles) to
+/// its end (0.8 s) on both devices: the fronts and the heights at the wall
+/// within one spacing. About ten minutes on the software device
+/// (`cargo test --release -- --ignored`).
+#[test]
+#[ignore]
+fn the_3d_column_ends_alike_on_both_devices() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |device: &str| {
+        let out = dir.path().join(device);
+        run_on("cases/column3d.toml", "0.01", "0.8", device, &out)["headline"].clone()
+    };
+    let (cpu, gpu) = (run("cpu"), run("gpu"));
+    for key in ["front_m", "height_at_wall_m"] {
+        let (c, g) = (cpu[key].as_f64().unwrap(), gpu[key].as_f64().unwrap());
+        assert!((c - g).abs() <= 0.01, "{key}: {c} (CPU) against {g} (GPU)");
+    }
+}
+
 /// The Frank Slide at dx 80 m (69 particles over 8,032 of terrain) run by
 /// `talus run` on both devices to `end` (the device's hazard maps taken on
 /// the device): the runouts within one DEM cell
