@@ -769,6 +769,14 @@ fn the_devices_hazard_maps_are_the_hosts() {
 
 /// `sim` through its checkpoint file and back, as `talus resume` reads it.
 fn through_checkpoint<const D: usize>(sim: &Simulation<D>) -> Simulation<D> {
+    through_checkpoint_with(sim, &Report::new(sim)).0
+}
+
+/// `sim` and its `report` through the checkpoint file and back.
+fn through_checkpoint_with<const D: usize>(
+    sim: &Simulation<D>,
+    report: &Report,
+) -> (Simulation<D>, Report) {
     let dir = tempfile::tempdir().unwrap();
     Checkpoint {
         case: sim.case().clone(),
@@ -780,7 +788,7 @@ fn through_checkpoint<const D: usize>(sim: &Simulation<D>) -> Simulation<D> {
         next_output: 0.0,
         frames: Vec::new(),
         series: Vec::new(),
-        report: Report::new(sim),
+        report: report.clone(),
         lost_volume: sim.lost_volume,
         wall_seconds: 0.0,
     }
@@ -792,7 +800,8 @@ fn through_checkpoint<const D: usize>(sim: &Simulation<D>) -> Simulation<D> {
     let mut back =
         Simulation::restore(c.case, scene, c.soil, c.time, c.steps, c.stages_applied).unwrap();
     back.dt = c.dt;
-    back
+    back.lost_volume = c.lost_volume;
+    (back, c.report)
 }
 
 #[test]
@@ -843,6 +852,86 @@ fn a_checkpoint_written_on_one_device_resumes_on_the_other() {
             "CPU then device: {name} differs by {worst:.2e}"
         );
     }
+}
+
+/// A field case's checkpoint (the soil and the hazard maps) written on one
+/// device resumes on the other: the elastic Frank Slide at dx 80 m sliding
+/// at 1 m/s, 30 + 30 steps against 60 on the CPU, the soil within 1e-9
+/// and every map within 1e-9 of its largest value.
+#[test]
+fn a_field_checkpoint_written_on_one_device_resumes_on_the_other() {
+    let gpu = gpu();
+    let case = shipped(
+        "frank_slide.toml",
+        &["resolution.dx=80", "material.cohesion=1e9"],
+    );
+    let end = case.time.end;
+    let start = || {
+        let mut sim = Simulation::<3>::new(case.clone(), Scene::build(&case).unwrap());
+        for v in &mut sim.soil.state.v {
+            v[0] = 1.0;
+        }
+        let mut report = Report::new(&sim);
+        report.update(&sim);
+        (sim, report)
+    };
+    let on_cpu = |sim: &mut Simulation<3>, report: &mut Report| {
+        let mut integrator = Integrator::new(sim);
+        for _ in 0..30 {
+            integrator.step(sim).unwrap();
+            report.update(sim);
+        }
+    };
+    let on_device = |sim: &mut Simulation<3>, report: &mut Report| {
+        let mut device = DeviceIntegrator::new(&gpu, sim).unwrap();
+        device.take_hazard(&gpu, sim, report.hazard().unwrap());
+        for _ in 0..30 {
+            device.step_until(&gpu, sim, end).unwrap();
+        }
+        device.download(&gpu, sim);
+        device.download_hazard(&gpu, report.hazard_mut().unwrap());
+    };
+    let (mut reference, mut expected) = start();
+    on_cpu(&mut reference, &mut expected);
+    on_cpu(&mut reference, &mut expected);
+    let compare = |sim: &Simulation<3>, report: &Report, what: &str| {
+        for (name, worst) in differences(&reference, sim) {
+            assert!(worst <= 1e-9, "{what}: {name} differs by {worst:.2e}");
+        }
+        let (e, g) = (expected.hazard().unwrap(), report.hazard().unwrap());
+        for (name, e, g) in [
+            ("max_depth", &e.max_depth, &g.max_depth),
+            ("max_speed", &e.max_speed, &g.max_speed),
+            ("max_energy", &e.max_energy, &g.max_energy),
+            ("max_pressure", &e.max_pressure, &g.max_pressure),
+            ("arrival", &e.arrival, &g.arrival),
+        ] {
+            let scale = e
+                .iter()
+                .copied()
+                .filter(|v| v.is_finite())
+                .fold(0.0, Real::max);
+            for (e, g) in e.iter().zip(g) {
+                assert_eq!(e.is_nan(), g.is_nan(), "{what}: {name}, the cells reached");
+                if e.is_finite() {
+                    assert!(
+                        (e - g).abs() <= 1e-9 * scale,
+                        "{what}: {name}: {e} against {g}"
+                    );
+                }
+            }
+        }
+    };
+    let (mut sim, mut report) = start();
+    on_device(&mut sim, &mut report);
+    let (mut resumed, mut report) = through_checkpoint_with(&sim, &report);
+    on_cpu(&mut resumed, &mut report);
+    compare(&resumed, &report, "device then CPU");
+    let (mut sim, mut report) = start();
+    on_cpu(&mut sim, &mut report);
+    let (mut resumed, mut report) = through_checkpoint_with(&sim, &report);
+    on_device(&mut resumed, &mut report);
+    compare(&resumed, &report, "CPU then device");
 }
 
 /// A repeated run on the device is bit-identical: the order of every sum
