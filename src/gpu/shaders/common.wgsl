@@ -81,6 +81,11 @@ fn kernel_dw(k: Kernel, r: f64) -> f64 {
     return k.norm * k.inv_h * w;
 }
 
+// Neither NaN nor infinite (the maps and rasters hold NaN for no data).
+fn finite(v: f64) -> bool {
+    return abs(v) <= 1.7976931348623157e308;
+}
+
 const LN2_HI: f64 = 6.93147180369123816490e-01;
 const LN2_LO: f64 = 1.90821492927058770002e-10;
 

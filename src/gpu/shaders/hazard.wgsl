@@ -160,7 +160,7 @@ fn hazard(@builtin(global_invocation_id) id: vec3<u32>) {
             pressure = 2.0 * energy / depth;
         }
         maps[3u * cells + k] = max(maps[3u * cells + k], pressure);
-        if !finite_or_none(maps[4u * cells + k]) {
+        if !finite(maps[4u * cells + k]) {
             var t = hz.time + outcome[0];
             if outcome[1] >= 0.0 {
                 t = outcome[1];
@@ -168,9 +168,4 @@ fn hazard(@builtin(global_invocation_id) id: vec3<u32>) {
             maps[4u * cells + k] = t;
         }
     }
-}
-
-// Whether v is a number (the arrival maps hold NaN where never reached).
-fn finite_or_none(v: f64) -> bool {
-    return abs(v) <= 1.7976931348623157e308;
 }

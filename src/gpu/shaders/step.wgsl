@@ -591,7 +591,7 @@ fn tank_contact(@builtin(global_invocation_id) id: vec3<u32>) {
         if catches[a] == 1u {
             var push: array<f64, 3>;
             push[a] = n[a] * -vn;
-            v = slide(Law(step.law, step.law_params, step.pore_pressure_ratio), v, push, 0.0, 1.0, 1.0);
+            v = slide(case_law(), v, push, 0.0, 1.0, 1.0);
         } else if catches[a] == 2u {
             v = array<f64, 3>(0.0, 0.0, 0.0);
         }

@@ -42,11 +42,6 @@ fn or_zero(m: Maybe) -> f64 {
     return select(0.0, m.v, m.ok);
 }
 
-// Neither NaN nor infinite.
-fn finite(v: f64) -> bool {
-    return abs(v) <= 1.7976931348623157e308;
-}
-
 // The value of raster `o`'s cell (row from the top, column) at index
 // `from_bottom` rows up.
 fn raster_value(o: u32, col: u32, from_bottom: u32) -> f64 {
@@ -314,10 +309,15 @@ struct Law {
     r_u: f64,
 }
 
+// The case's basal law, with a stage's pore pressure ratio.
+fn case_law() -> Law {
+    return Law(step.law, step.law_params, step.pore_pressure_ratio);
+}
+
 // The basal law at plan point x (FrictionMap::law_at, then a stage's pore
 // pressure ratio): the map's where it has one, the case's elsewhere.
 fn law_at(x: array<f64, 3>) -> Law {
-    let base = Law(step.law, step.law_params, step.pore_pressure_ratio);
+    let base = case_law();
     if terrain[FRICTION_AT] < 0.0 {
         return base;
     }
