@@ -24,7 +24,7 @@
 //! So the mass joins the flow at rest and the flow pays the momentum of
 //! accelerating it, through the material law and the contact, as on a
 //! resolved layer; the bed's surface is not lowered (the layer is thinner
-//! than two spacings).
+//! than the four spacings a layer of particles needs, `plan::RESOLVED_LAYER`).
 //!
 //! Where every column's flow moves one way the eroded volume grows as
 //! `dV/dt = E_s |P| / rho`, `P` the flow's momentum: `V = V_0 exp(E_s s)`
@@ -367,6 +367,12 @@ impl Entrainment {
     /// The volume made into particles so far (what the flow entrained), m^3.
     pub fn entrained(&self) -> Real {
         self.made.iter().map(|&k| k as Real).sum::<Real>() * self.particle
+    }
+
+    /// The volume eroded and carried by the flow but not yet made into
+    /// particles (within half a particle per block either way), m^3.
+    pub fn unmade(&self) -> Real {
+        self.owed.iter().sum()
     }
 
     /// The depth the flow took from the bed (`bed`'s layer less what is

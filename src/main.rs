@@ -41,7 +41,7 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
         /// Where the steps are taken: the CPU's threads, or the GPU through
-        /// Vulkan (tank cases so far).
+        /// Vulkan (tank and field cases alike).
         #[arg(long, value_enum, default_value_t = Device::Cpu)]
         device: Device,
         /// No progress bar.
@@ -55,7 +55,7 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
         /// Where the steps are taken: the CPU's threads, or the GPU through
-        /// Vulkan (tank cases so far).
+        /// Vulkan (tank and field cases alike).
         #[arg(long, value_enum, default_value_t = Device::Cpu)]
         device: Device,
         #[arg(long)]

@@ -255,6 +255,10 @@ pub struct Headline {
     /// moved more than a spacing (m^2 in 2D, per unit width).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub entrained_volume_m3: Option<Real>,
+    /// With a growth rate: the volume eroded and carried by the flow, not
+    /// yet made into particles (m^2 in 2D).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unmade_volume_m3: Option<Real>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reference: Option<ReferenceErrors>,
 }

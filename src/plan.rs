@@ -7,7 +7,7 @@ use crate::case::Case;
 use crate::integrator::Integrator;
 use crate::physics::Buffers;
 use crate::scene::Scene;
-use crate::simulation::Simulation;
+use crate::simulation::{ERODIBLE, Simulation};
 use crate::space::{InDimension, Real, Sym3, Vector, dispatch};
 use std::fmt;
 use std::time::Instant;
@@ -28,6 +28,10 @@ pub struct Plan {
     pub release_volume: Option<(Real, Real)>,
     /// The erodible layer's volume in particles, where the case has one.
     pub erodible_volume: Option<Real>,
+    /// The layer in particles by plan column: its median thickness in
+    /// spacings, and the share of its particles in columns thinner than
+    /// `RESOLVED_LAYER`.
+    pub erodible_spacings: Option<(usize, Real)>,
     /// A layer taken by the growth rate: its volume over the columns.
     pub thin_layer_volume: Option<Real>,
 }
@@ -85,8 +89,35 @@ fn plan<const D: usize>(case: &Case) -> Result<Plan, String> {
             .erodible()
             .filter(|_| sim.entrainment.is_none())
             .map(|_| sim.erodible_volume()),
+        erodible_spacings: layer_spacings(&sim),
         thin_layer_volume: sim.entrainment.as_ref().map(|e| e.layer_volume()),
     })
+}
+
+/// How many spacings thick a layer of particles must be to hold on a
+/// slope below its material's critical angle: on the Mangeney incline a
+/// layer of two spacings creeps at 19 degrees (its top row, barely
+/// confined, slides on the row below), one of three fails at 22, one of
+/// four holds at both (docs/validation.md, "a layer alone on the incline").
+pub const RESOLVED_LAYER: usize = 4;
+
+/// The erodible layer's particles counted by plan column of dx (where they
+/// lay): the median count, and the share of the particles in columns of
+/// fewer than `RESOLVED_LAYER`. None without a layer in particles.
+fn layer_spacings<const D: usize>(sim: &Simulation<D>) -> Option<(usize, Real)> {
+    let dx = sim.case().resolution.dx;
+    let mut columns = std::collections::BTreeMap::<[i64; 2], usize>::new();
+    for (x, _) in (sim.soil.x0.iter().zip(&sim.soil.material)).filter(|(_, k)| **k == ERODIBLE) {
+        let cell = |a: usize| (x[a] / dx).floor() as i64;
+        *columns
+            .entry([cell(0), if D == 3 { cell(1) } else { 0 }])
+            .or_default() += 1;
+    }
+    let mut counts: Vec<usize> = columns.into_values().collect();
+    counts.sort_unstable();
+    let median = *counts.get(counts.len() / 2)?;
+    let thin: usize = counts.iter().filter(|&&n| n < RESOLVED_LAYER).sum();
+    Some((median, thin as Real / counts.iter().sum::<usize>() as Real))
 }
 
 impl fmt::Display for Plan {
@@ -120,6 +151,20 @@ impl fmt::Display for Plan {
                 "  erodible layer: {v:.4e} m^{d} in particles",
                 d = case.dimension
             )?;
+        }
+        if let Some((median, thin)) = self.erodible_spacings {
+            writeln!(
+                f,
+                "    {median} spacings thick (median over its columns), {:.0} % of it in columns of fewer than {RESOLVED_LAYER}",
+                100.0 * thin
+            )?;
+            if thin > 0.5 {
+                writeln!(
+                    f,
+                    "    note: a layer under {RESOLVED_LAYER} spacings creeps or fails on slopes below its material's angle \
+                     (docs/validation.md): refine resolution.dx or take it by erodible.growth_rate"
+                )?;
+            }
         }
         if let Some(v) = self.thin_layer_volume {
             writeln!(

@@ -34,6 +34,44 @@ fn run(dir: &std::path::Path, text: &str, sets: &[&str]) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
 }
 
+/// A layer over a floor that is not a whole number of spacings (0.1 m at
+/// dx 0.0033333333: 30.000003 of them) fills it in whole spacings, every
+/// particle within the tank and a spacing from the nearest wall particle
+/// (rounded up, its last particle lay on the end wall's first and a run at
+/// 22 degrees diverged).
+#[test]
+fn a_layer_on_a_floor_of_no_whole_number_of_spacings_keeps_off_the_walls() {
+    let text = format!(
+        "{}[erodible]\nthickness = 0.01\n",
+        common::COLUMN_2D
+            .replace("dx = 0.005", "dx = 0.0033333333")
+            .replace("[domain]\nlength = 0.05", "[domain]\nlength = 0.1")
+    );
+    let case = common::case(&text, &[]);
+    let sim = Simulation::<2>::new(case.clone(), Scene::build(&case).unwrap());
+    let dx = case.resolution.dx;
+    let layer = sim.soil.material.iter().filter(|&&k| k == ERODIBLE).count();
+    assert_eq!(layer, 30 * 3, "30 columns of 3 rows");
+    assert_eq!(
+        sim.soil.len() - layer,
+        15 * 15,
+        "the column of 0.05 m, 15 spacings"
+    );
+    for x in &sim.soil.x {
+        assert!((0.0..=0.1).contains(&x[0]), "a particle at x = {}", x[0]);
+        let nearest = sim
+            .walls
+            .x
+            .iter()
+            .map(|w| (w - x).norm())
+            .fold(f64::MAX, f64::min);
+        assert!(
+            nearest > 0.99 * dx,
+            "a particle at {x:?} lies {nearest} m from a wall particle"
+        );
+    }
+}
+
 /// A column 5 cm wide and 10 cm high on a cohesionless layer 1 cm thick
 /// (two spacings, phi 20) over a 30 cm floor collapses into the layer and
 /// takes part of it along (measured: 7.0e-4 m^2, front 0.21 m); with 100
@@ -242,7 +280,7 @@ fn a_tank_collapse_grows_on_a_layer_under_the_floor() {
     }
     let layer = sim.entrainment.as_ref().unwrap();
     let eroded = (0.002 * 60.0 - layer.left.iter().sum::<f64>()) * dx;
-    let owed: f64 = layer.owed.iter().sum();
+    let owed = layer.unmade();
     let count: u32 = layer.made.iter().sum();
     println!(
         "eroded {eroded:.3e} m^2: {count} particles made, {owed:.3e} owed; the flow reached \
@@ -394,4 +432,27 @@ fn volumes_add_up(f: &serde_json::Value) -> (f64, f64, f64) {
          + unmade {unmade}"
     );
     (released, entrained, unmade)
+}
+
+/// `talus check` counts a layer's particles by plan column and says when it
+/// is too thin to hold on a slope (`plan::RESOLVED_LAYER`; a layer of two
+/// spacings creeps at 19 degrees, one of three fails at 22, one of four
+/// holds: docs/validation.md).
+#[test]
+fn check_says_when_a_layer_is_too_thin_to_hold_on_a_slope() {
+    for (thickness, spacings, thin) in [(0.015, 3, 1.0), (0.02, 4, 0.0)] {
+        let text = format!("{}[erodible]\nthickness = {thickness}\n", common::COLUMN_2D);
+        let plan = talus::plan::Plan::of(&common::case(&text, &[])).unwrap();
+        assert_eq!(plan.erodible_spacings, Some((spacings, thin)));
+        let says = plan.to_string();
+        assert!(
+            says.contains(&format!("{spacings} spacings thick")),
+            "{says}"
+        );
+        assert_eq!(
+            says.contains("note: a layer under 4 spacings"),
+            thin > 0.5,
+            "{says}"
+        );
+    }
 }

@@ -105,7 +105,7 @@ impl FieldReport {
             &case.output,
             case.resolution.dx,
         );
-        results.unmade_volume_m3 = sim.entrainment.as_ref().map(|e| e.owed.iter().sum());
+        results.unmade_volume_m3 = sim.entrainment.as_ref().map(|e| e.unmade());
         Ok(results)
     }
 }

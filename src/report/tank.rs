@@ -144,6 +144,7 @@ impl TankReport {
             height_at_wall_m: surface.height_at_wall(),
             final_max_speed_m_s: sim.max_speed(),
             entrained_volume_m3: case.erodible().map(|_| sim.entrained_volume()),
+            unmade_volume_m3: sim.entrainment.as_ref().map(|e| e.unmade()),
             reference: errors,
         };
         Ok(TankResults {

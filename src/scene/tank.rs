@@ -45,10 +45,21 @@ fn extent<const D: usize>(column: &Column) -> Vector<D> {
     e
 }
 
-/// Calls `f` at every cell centre `(k + 1/2) dx` of the lattice over `[lo, hi)`.
+/// Calls `f` at every cell centre `(k + 1/2) dx` of the lattice over `[lo, hi)`,
+/// each extent rounded to whole spacings (at least one where it is not
+/// empty), so that every centre lies in the box and a box that ends on a
+/// wall ends a spacing short of the wall's first particle. (Rounded up, a
+/// layer on a floor of 1800.00002 spacings, dx = 0.0033333333 under 6 m,
+/// put its last particle on the end wall's first one and the run diverged.)
 fn lattice<const D: usize>(lo: Vector<D>, hi: Vector<D>, dx: Real, mut f: impl FnMut(Vector<D>)) {
-    let n: [usize; D] =
-        std::array::from_fn(|a| ((hi[a] - lo[a]) / dx - 1e-9).ceil().max(0.0) as usize);
+    let n: [usize; D] = std::array::from_fn(|a| {
+        let cells = (hi[a] - lo[a]) / dx;
+        if cells > 0.0 {
+            cells.round().max(1.0) as usize
+        } else {
+            0
+        }
+    });
     for k in indices([0; D], n) {
         f(Vector::<D>::from_fn(|a, _| {
             lo[a] + (k[a] as Real + 0.5) * dx
