@@ -109,6 +109,16 @@ impl PyCase {
             d.set_item("release_volume_by_thickness", by_thickness)?;
             d.set_item("release_volume_in_particles", in_particles)?;
         }
+        if let Some(v) = plan.erodible_volume {
+            d.set_item("erodible_volume_in_particles", v)?;
+        }
+        if let Some((median, thin)) = plan.erodible_spacings {
+            d.set_item("erodible_layer_spacings", median)?;
+            d.set_item("erodible_share_too_thin", thin)?;
+        }
+        if let Some(v) = plan.thin_layer_volume {
+            d.set_item("erodible_volume_by_growth_rate", v)?;
+        }
         Ok(d)
     }
 

@@ -207,6 +207,11 @@ def test_resume_from_a_checkpoint(tmp_path):
 def test_check_and_field_rasters(tmp_path):
     facts = talus.Case.load(BUI, COARSE).check()
     assert facts["soil_particles"] == 200 and facts["steps"] > 10
+    assert "erodible_layer_spacings" not in facts
+    # A layer of two spacings, too thin to hold on a slope (plan::RESOLVED_LAYER).
+    layer = talus.Case.load(BUI, dict(COARSE, **{"erodible.thickness": 0.02})).check()
+    assert layer["erodible_layer_spacings"] == 2 and layer["erodible_share_too_thin"] == 1.0
+    assert layer["erodible_volume_in_particles"] == pytest.approx(0.02 * 0.6, rel=1e-4)  # at the density after four steps
     # The Voellmy law with a pore pressure ratio, as a practitioner sets it.
     voellmy = {"law": "voellmy", "mu": 0.1, "xi": 500.0, "pore_pressure_ratio": 0.2}
     frank = {"resolution.dx": 40.0, "time.end": 4.0, "output.frames": "none",
