@@ -103,8 +103,12 @@ pub const RESOLVED_LAYER: usize = 4;
 
 /// The erodible layer's particles counted by plan column of dx (where they
 /// lay): the median count, and the share of the particles in columns of
-/// fewer than `RESOLVED_LAYER`. None without a layer in particles.
+/// fewer than `RESOLVED_LAYER`. None without a layer in particles (a
+/// growth rate's particles, made during the timed steps, are not one).
 fn layer_spacings<const D: usize>(sim: &Simulation<D>) -> Option<(usize, Real)> {
+    if sim.entrainment.is_some() {
+        return None;
+    }
     let dx = sim.case().resolution.dx;
     let mut columns = std::collections::BTreeMap::<[i64; 2], usize>::new();
     for (x, _) in (sim.soil.x0.iter().zip(&sim.soil.material)).filter(|(_, k)| **k == ERODIBLE) {
