@@ -55,6 +55,10 @@ pub struct Row {
     /// and boundary), bytes.
     #[serde(default)]
     pub device_bytes_per_particle: Option<Real>,
+    /// Peak resident memory over the moving particles alone (a field
+    /// case's cost with its terrain), bytes.
+    #[serde(default)]
+    pub bytes_per_moving_particle: Real,
 }
 
 fn cpu() -> String {
@@ -67,6 +71,9 @@ pub struct Job {
     pub label: String,
     pub case: Case,
     pub steps: u64,
+    /// Steps until this time instead (a field case's flow, from its
+    /// release: its cost changes as it spreads), s.
+    pub until: Option<Real>,
     pub threads: usize,
     /// Store the particles in random order before the first step.
     pub shuffle: bool,
@@ -82,6 +89,7 @@ impl Job {
             label: label.into(),
             case,
             steps,
+            until: None,
             threads: 1,
             shuffle: false,
             reorder: true,
@@ -195,6 +203,36 @@ pub fn yigong_field(dx: Real) -> Case {
     .expect("valid shipped case")
 }
 
+/// The shipped field cases the full set times from their release, where
+/// the checkout's `cases/` folder is at hand (their DEMs lie beside them):
+/// the Frank Slide with Voellmy's law at dx 20 m to 30 s, Mt St Helens at
+/// dx 2 m to 20 s.
+fn field_jobs() -> Vec<Job> {
+    let shipped = [
+        ("frank voellmy 20 m", "frank_slide_voellmy.toml", 20.0, 30.0),
+        ("mt st helens 2 m", "mt_st_helens_2021.toml", 2.0, 20.0),
+    ];
+    let mut jobs = Vec::new();
+    for (label, file, dx, until) in shipped {
+        let path = Path::new("cases").join(file);
+        let set = [format!("resolution.dx={dx}"), format!("time.end={until}")];
+        match Case::load(&path, &set) {
+            Ok(case) => jobs.push(Job {
+                until: Some(until),
+                ..Job::new(label, case, 0)
+            }),
+            Err(_) if !path.is_file() => {
+                eprintln!(
+                    "note: {} is not here (run the bench from the checkout): no {label} row",
+                    path.display()
+                );
+            }
+            Err(e) => eprintln!("note: {}: {e}: no {label} row", path.display()),
+        }
+    }
+    jobs
+}
+
 /// The benchmark set: `quick` runs in well under a minute (for CI).
 /// With `device` a GPU, each case also runs on it (one host thread),
 /// after its CPU rows.
@@ -228,6 +266,9 @@ pub fn jobs(quick: bool, threads: &[usize], device: Device) -> Vec<Job> {
             Job::new("yigong 70k/2.8M", yigong_size(2_800_000), 10),
             Job::new("yigong field 16 m", yigong_field(16.0), 10),
         ]
+        .into_iter()
+        .chain(field_jobs())
+        .collect()
     };
     let mut out = Vec::new();
     for case in cases {
@@ -348,7 +389,7 @@ pub fn run(job: &Job) -> anyhow::Result<Row> {
 fn measure<const D: usize>(job: &Job) -> Row {
     let scene = Scene::build(&job.case).expect("the bench's cases build");
     let mut sim = Simulation::<D>::new(job.case.clone(), scene);
-    disorder(&mut sim, job.shuffle);
+    disorder(&mut sim, job);
     let mut integrator = Integrator::new(&sim);
     if !job.reorder {
         integrator.reorder_interval = None;
@@ -357,16 +398,22 @@ fn measure<const D: usize>(job: &Job) -> Row {
     // A field case's hazard maps, taken every step as a run takes them.
     let mut report = Report::new(&sim);
     integrator.step(&mut sim).expect("bench case runs"); // warm-up: allocations, thread start
-    let start_time = sim.time;
+    let (start_time, start_steps) = (sim.time, sim.steps);
     let start = Instant::now();
-    for _ in 0..job.steps {
+    let more = |sim: &Simulation<D>| match job.until {
+        Some(t) => sim.time < t,
+        None => sim.steps - start_steps < job.steps,
+    };
+    let mut particle_steps = 0.0;
+    while more(&sim) {
+        particle_steps += sim.soil.len() as Real;
         integrator.step(&mut sim).expect("bench case runs");
         report.update(&sim);
     }
     let wall = start.elapsed().as_secs_f64();
     let simulated = sim.time - start_time;
     let moving = sim.soil.len();
-    let particle_steps = moving as Real * job.steps as Real;
+    let steps = sim.steps - start_steps;
     let peak = peak_rss();
     Row {
         case: job.label.clone(),
@@ -375,7 +422,7 @@ fn measure<const D: usize>(job: &Job) -> Row {
         boundary: sim.walls.len(),
         mean_neighbours: neighbours,
         threads: job.threads,
-        steps: job.steps,
+        steps,
         particle_steps_per_s: particle_steps / wall,
         pair_interactions_per_s: 2.0 * neighbours * particle_steps / wall,
         ns_per_particle_step: 1e9 * wall / particle_steps,
@@ -384,6 +431,7 @@ fn measure<const D: usize>(job: &Job) -> Row {
         wall_s_per_simulated_s: wall / simulated,
         device: "cpu".into(),
         device_bytes_per_particle: None,
+        bytes_per_moving_particle: peak as Real / moving as Real,
     }
 }
 
@@ -394,7 +442,7 @@ fn measure<const D: usize>(job: &Job) -> Row {
 fn measure_on_device<const D: usize>(job: &Job) -> anyhow::Result<Row> {
     let scene = Scene::build(&job.case).expect("the bench's cases build");
     let mut sim = Simulation::<D>::new(job.case.clone(), scene);
-    disorder(&mut sim, job.shuffle);
+    disorder(&mut sim, job);
     let neighbours = Integrator::new(&sim).mean_neighbours(&sim);
     let gpu = Gpu::open()?;
     let mut device = DeviceIntegrator::new(&gpu, &sim).map_err(anyhow::Error::msg)?;
@@ -403,15 +451,20 @@ fn measure_on_device<const D: usize>(job: &Job) -> anyhow::Result<Row> {
     }
     let end = sim.case().time.end;
     device.step_until(&gpu, &mut sim, end)?; // warm-up: shader compilation, first submission
-    let start_time = sim.time;
+    let (start_time, start_steps) = (sim.time, sim.steps);
     let start = Instant::now();
-    for _ in 0..job.steps {
+    let mut particle_steps = 0.0;
+    while job
+        .until
+        .map_or(sim.steps - start_steps < job.steps, |t| sim.time < t)
+    {
+        particle_steps += sim.soil.len() as Real;
         device.step_until(&gpu, &mut sim, end)?;
     }
     let wall = start.elapsed().as_secs_f64();
     let moving = sim.soil.len();
     let particles = (moving + sim.walls.len()) as Real;
-    let particle_steps = moving as Real * job.steps as Real;
+    let steps = sim.steps - start_steps;
     let peak = peak_rss();
     Ok(Row {
         case: job.label.clone(),
@@ -420,7 +473,7 @@ fn measure_on_device<const D: usize>(job: &Job) -> anyhow::Result<Row> {
         boundary: sim.walls.len(),
         mean_neighbours: neighbours,
         threads: 1,
-        steps: job.steps,
+        steps,
         particle_steps_per_s: particle_steps / wall,
         pair_interactions_per_s: 2.0 * neighbours * particle_steps / wall,
         ns_per_particle_step: 1e9 * wall / particle_steps,
@@ -429,12 +482,19 @@ fn measure_on_device<const D: usize>(job: &Job) -> anyhow::Result<Row> {
         wall_s_per_simulated_s: wall / (sim.time - start_time),
         device: format!("gpu: {}", gpu.name),
         device_bytes_per_particle: Some(gpu.allocated() as Real / particles),
+        bytes_per_moving_particle: peak as Real / moving as Real,
     })
 }
 
 /// Moves every soil coordinate by up to +-5 % of dx (seeded, the same in
-/// every run) and, with `shuffle`, stores the particles in random order.
-fn disorder<const D: usize>(sim: &mut Simulation<D>, shuffle: bool) {
+/// every run) and, with `shuffle`, stores the particles in random order;
+/// a job that runs a flow from its release (`Job::until`) is left as the
+/// case makes it.
+fn disorder<const D: usize>(sim: &mut Simulation<D>, job: &Job) {
+    if job.until.is_some() {
+        return;
+    }
+    let shuffle = job.shuffle;
     let mut seed: u64 = 0x7a15;
     let mut uniform = move || {
         seed = seed
@@ -479,7 +539,7 @@ fn peak_rss() -> u64 {
 /// The table `talus bench` prints.
 pub fn format_table(rows: &[Row]) -> String {
     let mut s = format!(
-        "{:<22} {:>3} {:>9} {:>9} {:>7} {:>3} {:>6} {:>12} {:>12} {:>10} {:>10} {:>8} {:>11}\n",
+        "{:<22} {:>3} {:>9} {:>9} {:>7} {:>3} {:>6} {:>12} {:>12} {:>10} {:>10} {:>8} {:>9} {:>11}\n",
         "case",
         "dim",
         "moving",
@@ -492,6 +552,7 @@ pub fn format_table(rows: &[Row]) -> String {
         "ns/p-step",
         "peak MiB",
         "B/part",
+        "B/moving",
         "wall/sim s"
     );
     for r in rows {
@@ -501,7 +562,7 @@ pub fn format_table(rows: &[Row]) -> String {
             format!("{} GPU", r.case)
         };
         s += &format!(
-            "{:<22} {:>3} {:>9} {:>9} {:>7.1} {:>3} {:>6} {:>12.3e} {:>12.3e} {:>10.1} {:>10.1} {:>8.0} {:>11.3e}\n",
+            "{:<22} {:>3} {:>9} {:>9} {:>7.1} {:>3} {:>6} {:>12.3e} {:>12.3e} {:>10.1} {:>10.1} {:>8.0} {:>9.0} {:>11.3e}\n",
             label,
             r.dimension,
             r.moving,
@@ -514,6 +575,7 @@ pub fn format_table(rows: &[Row]) -> String {
             r.ns_per_particle_step,
             r.peak_rss_bytes as Real / 1048576.0,
             r.bytes_per_particle,
+            r.bytes_per_moving_particle,
             r.wall_s_per_simulated_s
         );
     }

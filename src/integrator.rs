@@ -20,7 +20,7 @@ use crate::boundary::{self, FrictionLaw, WallCondition, WallPressure, contact};
 use crate::case::{Case, Setup};
 use crate::dissipation::{Dissipation, Viscosity};
 use crate::kernel::Kernel;
-use crate::neighbours::CellList;
+use crate::neighbours::{CellList, NeighbourList, Reference};
 use crate::particles::{Soil, State};
 use crate::physics::Buffers;
 use crate::physics::{ArtificialStress, Model, Neighbourhood, Rate};
@@ -112,17 +112,32 @@ impl<const D: usize> Parameters<D> {
     }
 }
 
-/// Steps between reorderings of the soil by cell: often enough that
-/// neighbours stay close in memory as the flow mixes, rarely enough that the
-/// copy costs nothing measurable (`talus bench`).
+/// The fewest steps between reorderings of the soil by cell: often enough
+/// that neighbours stay close in memory as the flow mixes, rarely enough
+/// that the copy costs nothing measurable (`talus bench`). A reordering
+/// waits for the step whose start rebuilds the neighbour lists anyway.
 const REORDER_INTERVAL: u64 = 10;
+
+/// What a checkpoint keeps of the integrator, so that a resumed run takes
+/// the steps the run would have taken: the positions its neighbour lists
+/// were built at (the order of the pair sums follows from them) and the step
+/// of the last reordering.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct Resume<const D: usize> {
+    pub neighbours: Option<Reference<D>>,
+    pub reordered: u64,
+}
 
 /// The owner of the step: the parameters, the neighbour lists and every
 /// buffer a step writes, so that stepping allocates nothing.
 pub struct Integrator<const D: usize> {
     params: Parameters<D>,
-    soil_cells: CellList<D>,
+    /// The soil's neighbour lists, kept over sub-steps and steps.
+    list: NeighbourList<D>,
+    /// The walls' cells, of the lists' reach (built once).
     wall_cells: CellList<D>,
+    /// The step of the last reordering of the soil.
+    reordered: u64,
     /// The state being computed (the half step, then the next step).
     next: State<D>,
     /// The buffer of the reordering.
@@ -139,13 +154,12 @@ pub struct Integrator<const D: usize> {
 impl<const D: usize> Integrator<D> {
     /// The integrator of `sim` (its boundary's cell list built once).
     pub fn new(sim: &Simulation<D>) -> Self {
-        let mut wall_cells = sim.cell_list();
-        wall_cells.build(&sim.walls.x);
-        wall_cells.mark_reach();
+        let (list, wall_cells) = sim.neighbour_lists(&sim.walls.x);
         Self {
             params: Parameters::of(sim.case()),
-            soil_cells: sim.cell_list(),
+            list,
             wall_cells,
+            reordered: sim.steps,
             next: sim.soil.state.clone(),
             seen: Vec::new(),
             friction_walls: sim.walls.condition.contains(&WallCondition::Friction),
@@ -171,6 +185,31 @@ impl<const D: usize> Integrator<D> {
         }
     }
 
+    /// What a checkpoint keeps of the integrator (`Resume`).
+    pub fn resume_state(&self) -> Resume<D> {
+        Resume {
+            neighbours: self.list.reference().cloned(),
+            reordered: self.reordered,
+        }
+    }
+
+    /// Takes up where the integrator of a checkpoint left off (`Resume`):
+    /// its neighbour lists built anew where they were built.
+    pub fn resume(&mut self, sim: &Simulation<D>, state: &Resume<D>) {
+        self.reordered = state.reordered;
+        match &state.neighbours {
+            Some(reference) if reference.len() == sim.soil.len() => {
+                self.list.restore(reference, &sim.walls.x, &self.wall_cells)
+            }
+            _ => self.list.invalidate(),
+        }
+    }
+
+    /// How many times the neighbour lists have been built.
+    pub fn neighbour_builds(&self) -> u64 {
+        self.list.builds
+    }
+
     /// Computes the rates (in `self.buffers`) at the simulation's state or,
     /// with `half_step`, at the half step's (in `self.next`).
     fn evaluate(&mut self, sim: &Simulation<D>, half_step: bool) {
@@ -179,13 +218,12 @@ impl<const D: usize> Integrator<D> {
         } else {
             &sim.soil.state
         };
-        self.soil_cells.build(&state.x);
+        self.list.update(&state.x, &sim.walls.x, &self.wall_cells);
         let around = Neighbourhood {
             soil: &sim.soil,
             state,
             walls: &sim.walls,
-            soil_cells: &self.soil_cells,
-            wall_cells: &self.wall_cells,
+            list: &self.list,
         };
         Self::model(&self.params, sim).rates(&around, &mut self.buffers, self.friction_walls);
     }
@@ -198,7 +236,7 @@ impl<const D: usize> Integrator<D> {
             Rates {
                 rates: self.buffers.rates(),
                 contacts: self.buffers.contacts(),
-                rank: self.soil_cells.rank(),
+                rank: self.list.rank(),
                 friction: self.params.friction,
                 pore_pressure_ratio: sim.stages.pore_pressure_ratio(),
                 load_time: self.params.load_time,
@@ -221,7 +259,7 @@ impl<const D: usize> Integrator<D> {
     pub fn stable_dt(&self, sim: &Simulation<D>) -> Real {
         let h = sim.kernel.h();
         let (cfl, cf) = (self.params.cfl, self.params.force_factor);
-        let (soil, rates, rank) = (&sim.soil, self.buffers.rates(), self.soil_cells.rank());
+        let (soil, rates, rank) = (&sim.soil, self.buffers.rates(), self.list.rank());
         (0..soil.len())
             .into_par_iter()
             .map(|i| {
@@ -267,6 +305,7 @@ impl<const D: usize> Integrator<D> {
         sim.apply_stages();
         if sim.make_entrained() > 0 {
             self.next.clone_from(&sim.soil.state);
+            self.list.invalidate();
         }
         self.reorder_when_due(sim);
         self.evaluate(sim, false);
@@ -297,7 +336,9 @@ impl<const D: usize> Integrator<D> {
             };
             let law_at = friction.map(|_| &law_at as &(dyn Fn(&Vector<D>) -> FrictionLaw + Sync));
             contact::terrain(&mut self.next, &site.bed, dx, law_at);
-            drop_off_terrain(&mut self.next, sim);
+            if drop_off_terrain(&mut self.next, sim).is_some() {
+                self.list.invalidate();
+            }
         } else if let Some(tank) = &self.params.tank {
             let periodic = self.params.period.is_some();
             contact::tank(&mut self.next, tank, periodic, dx, r_u);
@@ -318,44 +359,39 @@ impl<const D: usize> Integrator<D> {
         if !self.friction_walls || sim.soil.load.len() == n {
             return;
         }
-        let (contacts, rank) = (self.buffers.contacts(), self.soil_cells.rank());
+        let (contacts, rank) = (self.buffers.contacts(), self.list.rank());
         sim.soil.load = (0..n)
             .map(|i| contacts[rank[i] as usize].push.norm())
             .collect();
         self.next.load.resize(n, 0.0);
     }
 
-    /// Stores the soil in cell order when the step count is due: the pair
-    /// loops then read neighbours from nearby memory however far the flow has
-    /// mixed (`talus bench` measures a shuffled block 2.6x slower without it).
+    /// Stores the soil in cell order when a reordering is due and the
+    /// neighbour lists are rebuilt at this step's start: the pair loops then
+    /// read neighbours from nearby memory however far the flow has mixed
+    /// (`talus bench` measures a shuffled block 2.6x slower without it).
     fn reorder_when_due(&mut self, sim: &mut Simulation<D>) {
-        if self
+        let due = self
             .reorder_interval
-            .is_none_or(|k| !sim.steps.is_multiple_of(k))
+            .is_some_and(|k| sim.steps >= self.reordered + k);
+        if !due
+            || !self
+                .list
+                .update(&sim.soil.x, &sim.walls.x, &self.wall_cells)
         {
             return;
         }
-        self.soil_cells.build(&sim.soil.x);
         // `self.next` is rewritten from the soil before it is read.
-        sim.soil.permute(self.soil_cells.order(), &mut self.seen);
+        sim.soil.permute(self.list.order(), &mut self.seen);
+        self.list.permuted();
+        self.reordered = sim.steps;
     }
 
     /// Mean number of neighbours (soil and boundary) within the kernel
     /// support of a soil particle of `sim`.
     pub fn mean_neighbours(&mut self, sim: &Simulation<D>) -> Real {
-        self.soil_cells.build(&sim.soil.x);
-        let r2 = sim.kernel.support().powi(2);
-        let mut count = 0usize;
-        for xi in &sim.soil.x {
-            self.soil_cells.for_each_image(xi, |j, xi| {
-                let d = (xi - sim.soil.x[j]).norm_squared();
-                count += (d < r2 && d > 0.0) as usize;
-            });
-            self.wall_cells.for_each_image(xi, |j, xi| {
-                count += ((xi - sim.walls.x[j]).norm_squared() < r2) as usize;
-            });
-        }
-        count as Real / sim.soil.len().max(1) as Real
+        self.list
+            .mean_neighbours(&sim.soil.x, &sim.walls.x, &self.wall_cells)
     }
 }
 

@@ -1,7 +1,8 @@
 //! The SPH pair sums (docs/PHYSICS.md sections 1, 4, 5, 7; paper Eq. 12-18): one
 //! pass over the pairs of soil particles, each pair once and added to both
-//! (`neighbours::CellList::for_each_pair`, whose order does not depend on the
-//! thread count), two with mu(I); then each particle's wall neighbours.
+//! (`neighbours::NeighbourList::for_each_pair`, whose order does not depend
+//! on the thread count), two with mu(I); then each particle's wall
+//! neighbours, from the same lists.
 //!
 //! - Continuity: `drho_i/dt = sum_j m_j v_ij . grad_i W_ij`.
 //! - Velocity gradient: `L_i = sum_j (m_j/rho_j) (v_j - v_i) (x) grad_i W_ij`.
@@ -19,8 +20,8 @@ use crate::boundary::{self, WallPressure, Walls};
 use crate::dissipation::{Dissipation, MaterialPairs, Viscosity, riemann_jump};
 use crate::kernel::Kernel;
 use crate::material::DruckerPrager;
-use crate::neighbours::CellList;
-use crate::pair::{PairSum, Side};
+use crate::neighbours::NeighbourList;
+use crate::pair::{Image, PairSum, Side};
 use crate::particles::{Soil, State};
 use crate::space::{Matrix, Real, SymD, Tensor3, Vector, embed, in_plane, symmetric_eigen};
 use rayon::prelude::*;
@@ -98,14 +99,20 @@ impl<const D: usize> Default for Rate<D> {
 }
 
 impl<const D: usize> Rate<D> {
-    /// Adds neighbour j, with `grad = grad_i W_ij`, `v_ij = v_i - v_j` and
-    /// the bracket `f_ij`. Pair ij adds to j what it adds to i with `grad`,
-    /// `v_ij` and `f_ij` reversed.
+    /// Adds neighbour j of density `rho_j` and volume `V_j`, with `grad =
+    /// grad_i W_ij`, `v_ij = v_i - v_j` and the bracket `f_ij`. Pair ij adds
+    /// to j what it adds to i with `grad`, `v_ij` and `f_ij` reversed.
     #[inline(always)]
-    fn add(&mut self, grad: &Vector<D>, vij: &Vector<D>, j: &Side<D>, f: &Vector<D>) {
-        let mass = j.rho * j.volume;
+    fn add(
+        &mut self,
+        grad: &Vector<D>,
+        vij: &Vector<D>,
+        (rho_j, volume_j): (Real, Real),
+        f: &Vector<D>,
+    ) {
+        let mass = rho_j * volume_j;
         self.drho += mass * vij.dot(grad);
-        self.grad_v += Model::velocity_gradient(vij, j, grad);
+        self.grad_v += Model::velocity_gradient(vij, volume_j, grad);
         self.acc += f * mass;
     }
 }
@@ -153,7 +160,7 @@ impl<const D: usize> Sums<'_, '_, D> {
 
 impl<const D: usize> PairSum<D> for Sums<'_, '_, D> {
     #[inline(always)]
-    fn add(&mut self, xij: &Vector<D>, r2: Real, j: &Side<D>, art_j: Option<&Matrix<D>>) {
+    fn add(&mut self, xij: &Vector<D>, r2: Real, j: &Image<D>, art_j: Option<&Matrix<D>>) {
         self.model.wall_pair(xij, r2, j, art_j, self);
     }
 
@@ -184,9 +191,9 @@ struct GradientSum<'a, 'm, const D: usize> {
 
 impl<const D: usize> PairSum<D> for GradientSum<'_, '_, D> {
     #[inline(always)]
-    fn add(&mut self, xij: &Vector<D>, r2: Real, j: &Side<D>, _: Option<&Matrix<D>>) {
+    fn add(&mut self, xij: &Vector<D>, r2: Real, j: &Image<D>, _: Option<&Matrix<D>>) {
         let (_, _, grad) = self.model.gradient(xij, r2);
-        self.grad_v += Model::velocity_gradient(&(self.me.v - j.v), j, &grad);
+        self.grad_v += Model::velocity_gradient(&(self.me.v - j.v), j.volume, &grad);
     }
 }
 
@@ -247,30 +254,29 @@ pub struct Buffers<const D: usize> {
 
 /// The particles around a soil particle: the soil (its masses and
 /// materials), the state being evaluated (the soil's own or the half step's),
-/// its cell list, the boundary and its cell list.
+/// the boundary, and the neighbour lists that hold every pair within the
+/// support at that state (`NeighbourList::update`).
 pub struct Neighbourhood<'a, const D: usize> {
     pub soil: &'a Soil<D>,
     pub state: &'a State<D>,
     pub walls: &'a Walls<D>,
-    pub soil_cells: &'a CellList<D>,
-    pub wall_cells: &'a CellList<D>,
+    pub list: &'a NeighbourList<D>,
 }
 
 impl<const D: usize> Neighbourhood<'_, D> {
     /// Adds the image of every wall particle inside the kernel support of
-    /// soil particle `i` (seen as `me`, with artificial stress `my_art`) to
-    /// `sum`, in a fixed order.
+    /// the soil particle at position `k` of the lists (seen as `me`, with
+    /// artificial stress `my_art`) to `sum`, in a fixed order.
     #[inline(always)]
     fn add_walls(
         &self,
-        i: usize,
+        k: usize,
         me: &Side<D>,
         my_art: Option<&Matrix<D>>,
-        support: Real,
         sum: &mut impl PairSum<D>,
     ) {
-        let xi = &self.state.x[i];
-        boundary::add_images(self.walls, self.wall_cells, xi, me, my_art, support, sum);
+        let xi = &self.state.x[self.list.order()[k] as usize];
+        boundary::add_images(self.walls, self.list, (k, xi), me, my_art, sum);
     }
 }
 
@@ -283,10 +289,11 @@ impl<const D: usize> Model<'_, D> {
         (r, dw, xij * (dw / r))
     }
 
-    /// Velocity-gradient term `-(m_j/rho_j) v_ij (x) grad_i W_ij` of pair ij.
+    /// Velocity-gradient term `-(m_j/rho_j) v_ij (x) grad_i W_ij` of pair
+    /// ij, `V_j = m_j/rho_j`.
     #[inline(always)]
-    fn velocity_gradient(vij: &Vector<D>, j: &Side<D>, grad: &Vector<D>) -> Matrix<D> {
-        -(vij * j.volume) * grad.transpose()
+    fn velocity_gradient(vij: &Vector<D>, volume_j: Real, grad: &Vector<D>) -> Matrix<D> {
+        -(vij * volume_j) * grad.transpose()
     }
 
     /// The artificial-stress term `F_ij^n (R_i + R_j) grad_i W_ij` (per unit
@@ -342,22 +349,24 @@ impl<const D: usize> Model<'_, D> {
         if let Some(art) = self.artificial_stress_term(r, &grad, art_i, art_j) {
             f += art;
         }
-        sum_i.add(&grad, &vij, j, &f);
-        sum_j.add(&-grad, &-vij, i, &-f);
+        sum_i.add(&grad, &vij, (j.rho, j.volume), &f);
+        sum_j.add(&-grad, &-vij, (i.rho, i.volume), &-f);
         sum_i.neighbours += 1;
         sum_j.neighbours += 1;
     }
 
     /// Adds the wall image j at `x_ij` to soil particle i's sums: the pair
-    /// terms of `soil_pair` with the walls' own (`boundary`): the viscosity
-    /// only with `Dissipation::wall_viscosity`, the wall's pressure jump
+    /// terms of `soil_pair` with the walls' own (`boundary`): the image has
+    /// i's density and material, its stress `sigma_j` enters as `sigma_j
+    /// grad` (`Image::stress_times`); the viscosity only with
+    /// `Dissipation::wall_viscosity`, the wall's pressure jump
     /// (`boundary::wall_jump`), and the hydrostatic wall pressure.
     #[inline(always)]
     fn wall_pair(
         &self,
         xij: &Vector<D>,
         r2: Real,
-        j: &Side<D>,
+        j: &Image<D>,
         art_j: Option<&Matrix<D>>,
         sums: &mut Sums<'_, '_, D>,
     ) {
@@ -365,21 +374,21 @@ impl<const D: usize> Model<'_, D> {
         let (r, dw, grad) = self.gradient(xij, r2);
         let vij = i.v - j.v;
         let d = &self.dissipation;
-        let mut stress = i.stress + j.stress;
+        let mut traction = i.stress.apply(&grad) + j.stress_times(&i.stress, &grad);
         if self.wall_pressure == WallPressure::Hydrostatic {
             let p = boundary::hydrostatic_pressure(i.rho, &self.gravity, xij);
-            stress = stress.minus_pressure(p);
+            traction -= grad * p;
         }
-        let mut f = stress.apply(&grad) / (i.rho * j.rho);
+        let mut f = traction / (i.rho * i.rho);
         let vx = vij.dot(xij);
         if d.wall_viscosity && self.viscosity.acts_on(vx) {
-            let pair = sums.pairs.get(i.material, j.material);
-            f -= grad * pair.pi(vx, r2, i.rho + j.rho, sums.pairs.softening);
+            let pair = sums.pairs.get(i.material, i.material);
+            f -= grad * pair.pi(vx, r2, i.rho + i.rho, sums.pairs.softening);
         }
         if let Some(art) = self.artificial_stress_term(r, &grad, sums.my_art, art_j) {
             f += art;
         }
-        sums.sums.add(&grad, &vij, j, &f);
+        sums.sums.add(&grad, &vij, (i.rho, j.volume), &f);
         if self.basal_share && sums.at_friction_wall {
             sums.basal -= 2.0 * j.volume * grad.dot(&sums.wall_normal);
         }
@@ -396,7 +405,6 @@ impl<const D: usize> Model<'_, D> {
     /// Returns the largest kinematic viscosity.
     fn add_viscous_stress(&self, around: &Neighbourhood<'_, D>, buffers: &mut Buffers<D>) -> Real {
         let (soil, state) = (around.soil, around.state);
-        let support = self.kernel.support();
         let sides = &buffers.sides;
         buffers.gradients.clear();
         buffers.gradients.resize(sides.len(), Matrix::<D>::zeros());
@@ -404,14 +412,14 @@ impl<const D: usize> Model<'_, D> {
             |xab: &Vector<D>, r2, a: usize, b: usize, ga: &mut Matrix<D>, gb: &mut Matrix<D>| {
                 let (_, _, grad) = self.gradient(xab, r2);
                 let vab = sides[a].v - sides[b].v;
-                *ga += Self::velocity_gradient(&vab, &sides[b], &grad);
-                *gb += Self::velocity_gradient(&-vab, &sides[a], &-grad);
+                *ga += Self::velocity_gradient(&vab, sides[b].volume, &grad);
+                *gb += Self::velocity_gradient(&-vab, sides[a].volume, &-grad);
             };
         let positions = &buffers.positions;
         around
-            .soil_cells
-            .for_each_pair(positions, support, &mut buffers.gradients, &pair);
-        let (order, gradients) = (around.soil_cells.order(), &buffers.gradients);
+            .list
+            .for_each_pair(positions, &mut buffers.gradients, &pair);
+        let (order, gradients) = (around.list.order(), &buffers.gradients);
         (0..sides.len())
             .into_par_iter()
             .map(|k| {
@@ -424,7 +432,7 @@ impl<const D: usize> Model<'_, D> {
                     me: sides[k],
                     grad_v: gradients[k],
                 };
-                around.add_walls(i, &sides[k], None, support, &mut sum);
+                around.add_walls(k, &sides[k], None, &mut sum);
                 let (stress, eta) =
                     rheology.viscous_stress(&state.sigma[i].tensor(), &embed(&sum.grad_v));
                 (in_plane::<D>(&stress), eta / state.rho[i])
@@ -447,7 +455,7 @@ impl<const D: usize> Model<'_, D> {
     /// and points each that has artificial stress at its `R`: only those
     /// particles store one.
     fn gather_artificial_stress(&self, around: &Neighbourhood<'_, D>, buffers: &mut Buffers<D>) {
-        let (order, sigma) = (around.soil_cells.order(), &around.state.sigma);
+        let (order, sigma) = (around.list.order(), &around.state.sigma);
         buffers.stretched.clear();
         buffers.stretched.extend(
             (0..order.len() as u32).filter(|&k| buffers.sides[k as usize].art == MAYBE_ART),
@@ -475,7 +483,7 @@ impl<const D: usize> Model<'_, D> {
     /// cell list's order (`Buffers`).
     fn gather_sides(&self, around: &Neighbourhood<'_, D>, buffers: &mut Buffers<D>) {
         let (soil, state) = (around.soil, around.state);
-        let order = around.soil_cells.order();
+        let order = around.list.order();
         let eps = self.artificial_stress.epsilon;
         order
             .par_iter()
@@ -524,22 +532,17 @@ impl<const D: usize> Model<'_, D> {
             let (i, j) = (&sides[a], &sides[b]);
             self.soil_pair(pairs, xab, r2, (i, art(i)), (j, art(j)), sa, sb);
         };
-        let support = self.kernel.support();
         let (positions, rates) = (&buffers.positions, &mut buffers.rates);
-        around
-            .soil_cells
-            .for_each_pair(positions, support, rates, &pair);
+        around.list.for_each_pair(positions, rates, &pair);
     }
 
     /// Computes every soil particle's rates at the current state into
     /// `buffers` (`Buffers::rates`), and with `friction` (a case with
-    /// friction walls) the push of the friction walls on each. The cell
-    /// lists of `around` must have been built over its particles.
+    /// friction walls) the push of the friction walls on each. The
+    /// neighbour lists of `around` must hold at its state.
     pub fn rates(&self, around: &Neighbourhood<'_, D>, buffers: &mut Buffers<D>, friction: bool) {
         self.soil_sums(around, buffers);
-        let support = self.kernel.support();
         let (pairs, sides, arts) = (&buffers.pairs, &buffers.sides, &buffers.arts);
-        let order = around.soil_cells.order();
         let add_walls = |k: usize, rate: &mut Rate<D>| {
             let me = sides[k];
             let mut sums = Sums {
@@ -555,7 +558,7 @@ impl<const D: usize> Model<'_, D> {
                 wall_normal: Vector::<D>::zeros(),
                 at_friction_wall: false,
             };
-            around.add_walls(order[k] as usize, &me, sums.my_art, support, &mut sums);
+            around.add_walls(k, &me, sums.my_art, &mut sums);
             *rate = sums.sums;
             rate.acc += self.gravity;
             sums.contact()
@@ -645,16 +648,13 @@ mod tests {
             state.sigma[k] = Sym3::from(&(t + t.transpose()));
         }
         let model = Integrator::model(&Parameters::of(sim.case()), &sim);
-        let mut soil_cells = sim.cell_list();
-        soil_cells.build(&sim.soil.x);
-        let mut wall_cells = sim.cell_list();
-        wall_cells.build(&sim.walls.x);
+        let (mut list, wall_cells) = sim.neighbour_lists(&sim.walls.x);
+        list.update(&sim.soil.x, &sim.walls.x, &wall_cells);
         let around = Neighbourhood {
             soil: &sim.soil,
             state: &sim.soil.state,
             walls: &sim.walls,
-            soil_cells: &soil_cells,
-            wall_cells: &wall_cells,
+            list: &list,
         };
         let n = sim.soil.len();
         let mut buffers = Buffers::default();
@@ -663,7 +663,7 @@ mod tests {
             !buffers.arts.is_empty(),
             "some particles carry artificial stress"
         );
-        let (sides, rank) = (&buffers.sides, soil_cells.rank());
+        let (sides, rank) = (&buffers.sides, list.rank());
         let side = |i: usize| {
             let s = &sides[rank[i] as usize];
             (s, buffers.arts.get(s.art as usize))

@@ -8,7 +8,7 @@ use crate::case::{Case, Setup};
 use crate::entrainment::{Base, Entrainment};
 use crate::kernel::Kernel;
 use crate::material::DruckerPrager;
-use crate::neighbours::CellList;
+use crate::neighbours::{CellList, NeighbourList};
 use crate::particles::Soil;
 use crate::scene::{Scene, Site, tank};
 use crate::space::{Real, Vector};
@@ -156,12 +156,31 @@ impl<const D: usize> Simulation<D> {
     /// An empty cell list over the simulation's box, with the kernel's
     /// support as its cell size (periodic along a periodic x).
     pub fn cell_list(&self) -> CellList<D> {
-        let support = self.kernel.support();
-        let grid = CellList::new(self.lo, self.hi, support);
+        self.cell_list_reaching(self.kernel.support())
+    }
+
+    /// A cell list over the box that finds the particles within `radius`
+    /// (periodic along x where the case is).
+    fn cell_list_reaching(&self, radius: Real) -> CellList<D> {
+        let grid = CellList::new(self.lo, self.hi, radius);
         match self.case.period() {
-            Some(length) => grid.periodic_along_x(length, support),
+            Some(length) => grid.periodic_along_x(length, radius),
             None => grid,
         }
+    }
+
+    /// The soil's neighbour lists, not yet built, with the skin
+    /// `NeighbourList::skin` allows, and the cell list of the wall
+    /// particles at `walls` they are built from (built, as walls do not
+    /// move).
+    pub fn neighbour_lists(&self, walls: &[Vector<D>]) -> (NeighbourList<D>, CellList<D>) {
+        let support = self.kernel.support();
+        let skin = NeighbourList::<D>::skin(support, self.case.period());
+        let mut wall_cells = self.cell_list_reaching(support + skin);
+        wall_cells.build(walls);
+        wall_cells.mark_reach();
+        let list = NeighbourList::new(self.cell_list_reaching(support + skin), support, skin);
+        (list, wall_cells)
     }
 
     /// Applies every stage whose time has come (docs/PHYSICS.md section 6).

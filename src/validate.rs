@@ -60,7 +60,26 @@ impl Study {
     }
 }
 
+impl Entry {
+    /// Whether the run's metrics have bands (the case with measured data),
+    /// and so its members (`PERTURBATIONS`).
+    fn banded(&self) -> bool {
+        self.case == "bui2008.toml"
+    }
+}
+
+/// The relative perturbations of the spacing of the members of a banded
+/// run (`Entry::banded`): besides the run itself, the same case with its
+/// lattice scaled by 1 +- 1e-8. A collapse amplifies a perturbation of the
+/// initial positions as it amplifies round-off: with the spacing scaled by
+/// 1 + 2e-8 the mu(I) Bui run at 5 mm ended with its front at 0.425 m
+/// instead of 0.475 m and its surface RMS at 3.57 mm instead of 2.78 mm
+/// (docs/validation.md, "round-off and the bands"). The bands apply to the
+/// median of the members, and the report gives their range.
+const PERTURBATIONS: [Real; 2] = [1e-8, -1e-8];
+
 /// One run of the suite.
+#[derive(Clone, Copy)]
 struct Entry {
     label: &'static str,
     /// File in the cases folder.
@@ -191,6 +210,9 @@ struct Metric {
     band: Option<(Real, Real)>,
     /// The error is in percent of the reference.
     relative: bool,
+    /// The least and largest value over the run's members, where it has
+    /// members (`value` is then their median).
+    spread: Option<(Real, Real)>,
 }
 
 impl Metric {
@@ -221,6 +243,9 @@ struct Done {
     dx: Real,
     summary: Summary,
     dir: PathBuf,
+    /// The summaries of its perturbed members (`PERTURBATIONS`), where
+    /// it is banded.
+    members: Vec<Summary>,
 }
 
 /// Runs the chosen suite and writes `report.md` and its plots into `opts.out`.
@@ -244,15 +269,33 @@ pub fn validate(opts: &ValidateOptions) -> anyhow::Result<usize> {
     std::fs::create_dir_all(&opts.out)
         .with_context(|| format!("cannot create {}", opts.out.display()))?;
     let start = Instant::now();
-    let (total, started) = (chosen.len(), AtomicUsize::new(0));
+    let started = AtomicUsize::new(0);
     // The runs go side by side, one on each of rayon's workers (a run's
     // own loops then take the workers its neighbours leave idle): the
     // suite's runs are small, and a small run on many threads spends more
     // of its time handing work around than on one.
-    let done = chosen
+    let jobs: Vec<(Entry, Option<Real>)> = chosen
+        .iter()
+        .flat_map(|&e| {
+            let members = PERTURBATIONS.iter().filter(move |_| e.banded());
+            std::iter::once((e, None)).chain(members.map(move |&p| (e, Some(p))))
+        })
+        .collect();
+    let total = jobs.len();
+    let mut runs = jobs
         .into_par_iter()
-        .map(|entry| run_entry(entry, opts, (&started, total)))
-        .collect::<anyhow::Result<Vec<Done>>>()?;
+        .map(|(entry, perturbation)| run_entry(entry, perturbation, opts, (&started, total)))
+        .collect::<anyhow::Result<Vec<Done>>>()?
+        .into_iter()
+        .peekable();
+    // Each run is followed by its members.
+    let mut done = Vec::new();
+    while let Some(mut run) = runs.next() {
+        while let Some(member) = runs.next_if(|m| !m.members.is_empty()) {
+            run.members.push(member.summary);
+        }
+        done.push(run);
+    }
     let metrics: Vec<Metric> = done.iter().flat_map(metrics).collect();
     let failures = metrics.iter().filter(|m| !m.passes()).count();
     let plots = plot(&done, &opts.out)?;
@@ -263,23 +306,26 @@ pub fn validate(opts: &ValidateOptions) -> anyhow::Result<usize> {
     Ok(failures)
 }
 
-/// Runs `entry` into its folder under `opts.out`; `started` counts the
-/// runs started of `total`, for the line that says when each starts and
-/// ends (the runs' own progress bars stay off: several run at once).
+/// Runs `entry`, or its member of the relative `perturbation` of the
+/// spacing, into its folder under `opts.out`; `started` counts the runs
+/// started of `total`, for the line that says when each starts and ends
+/// (the runs' own progress bars stay off: several run at once). A member's
+/// `Done` holds an empty summary in `members` as its mark.
 fn run_entry(
     entry: Entry,
+    perturbation: Option<Real>,
     opts: &ValidateOptions,
     (started, total): (&AtomicUsize, usize),
 ) -> anyhow::Result<Done> {
-    let (case, dx) = prepare(&entry, opts)?;
-    let dir = opts.out.join("runs").join(entry.label);
+    let (case, dx) = prepare(&entry, opts, perturbation.unwrap_or(0.0))?;
+    let folder = match perturbation {
+        Some(p) => format!("{}-dx{p:+e}", entry.label),
+        None => entry.label.to_string(),
+    };
+    let dir = opts.out.join("runs").join(&folder);
     let k = started.fetch_add(1, Ordering::Relaxed) + 1;
     if !opts.quiet {
-        eprintln!(
-            "[{k}/{total}] {} (dx = {dx} m) -> {}",
-            entry.label,
-            dir.display()
-        );
+        eprintln!("[{k}/{total}] {folder} (dx = {dx} m) -> {}", dir.display());
     }
     let summary = run::run(
         case,
@@ -297,20 +343,30 @@ fn run_entry(
     );
     if !opts.quiet {
         eprintln!(
-            "[{k}/{total}] {} {} at t = {:.3} s, {:.0} s wall",
-            entry.label, summary.status, summary.simulated_time_s, summary.wall_seconds
+            "[{k}/{total}] {folder} {} at t = {:.3} s, {:.0} s wall",
+            summary.status, summary.simulated_time_s, summary.wall_seconds
         );
     }
+    let members = match perturbation {
+        Some(_) => vec![summary.clone()],
+        None => Vec::new(),
+    };
     Ok(Done {
         entry,
         dx,
         summary,
         dir,
+        members,
     })
 }
 
-/// The case of an entry with its overrides and the spacing of this mode.
-fn prepare(entry: &Entry, opts: &ValidateOptions) -> anyhow::Result<(Case, Real)> {
+/// The case of an entry with its overrides and the spacing of this mode
+/// (scaled by `1 + perturbation`).
+fn prepare(
+    entry: &Entry,
+    opts: &ValidateOptions,
+    perturbation: Real,
+) -> anyhow::Result<(Case, Real)> {
     let path = opts.cases.join(entry.case);
     let mut set: Vec<String> = entry.set.iter().map(|s| s.to_string()).collect();
     if entry.study.mu_i() {
@@ -323,7 +379,7 @@ fn prepare(entry: &Entry, opts: &ValidateOptions) -> anyhow::Result<(Case, Real)
         (true, true) => 2.0 * baseline,
         (false, _) => baseline,
     };
-    set.push(format!("resolution.dx={dx}"));
+    set.push(format!("resolution.dx={}", dx * (1.0 + perturbation)));
     Ok((Case::load(&path, &set)?, dx))
 }
 
@@ -338,9 +394,28 @@ const BUI_SURFACE_RMS_MM: (Real, Real) = (0.0, 3.0);
 const BUI_WALL_M: (Real, Real) = (-0.001, 0.001);
 const BUI_FAILURE_RMS_MM: (Real, Real) = (0.0, 7.0);
 
+/// The metrics of a run: each the median over the run and its members,
+/// with their range.
 fn metrics(d: &Done) -> Vec<Metric> {
-    let s = &d.summary;
-    let run = d.entry.label.to_string();
+    let mut all = metrics_of(&d.entry, &d.summary);
+    if d.members.is_empty() {
+        return all;
+    }
+    let members: Vec<Vec<Metric>> = d.members.iter().map(|s| metrics_of(&d.entry, s)).collect();
+    for (k, m) in all.iter_mut().enumerate() {
+        let mut values: Vec<Real> = std::iter::once(m.value)
+            .chain(members.iter().filter_map(|ms| ms.get(k).map(|x| x.value)))
+            .collect();
+        values.sort_by(Real::total_cmp);
+        m.value = values[values.len() / 2];
+        m.spread = Some((values[0], values[values.len() - 1]));
+    }
+    all
+}
+
+/// The metrics of one run of `entry`.
+fn metrics_of(entry: &Entry, s: &Summary) -> Vec<Metric> {
+    let run = entry.label.to_string();
     let m = |name: &str, unit, value, reference, band, relative| Metric {
         run: run.clone(),
         name: name.to_string(),
@@ -349,6 +424,7 @@ fn metrics(d: &Done) -> Vec<Metric> {
         reference,
         band,
         relative,
+        spread: None,
     };
     let mut out = vec![m(
         "completed (1 = yes)",
@@ -549,13 +625,16 @@ fn report(
         r,
         "Errors are talus minus reference (in % of the reference for the front). \
          A metric with a band fails the suite when its error (or its value, without a reference) leaves it. \
-         Only Bui et al. (2008) has measured data in the project; the other cases are reported without errors.\n"
+         Only Bui et al. (2008) has measured data in the project; the other cases are reported without errors. \
+         A Bui run is taken with two members, its lattice spacing scaled by 1 +- 1e-8: a collapse amplifies \
+         that as it amplifies round-off, so a Bui metric is the median of the three, with their range, and \
+         its band applies to the median (docs/validation.md).\n"
     );
     let _ = writeln!(
         r,
-        "| run | metric | talus | reference | error | band | result |"
+        "| run | metric | talus | members' range | reference | error | band | result |"
     );
-    let _ = writeln!(r, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(r, "|---|---|---|---|---|---|---|---|");
     for m in metrics {
         let unit = if m.unit.is_empty() {
             String::new()
@@ -593,9 +672,13 @@ fn report(
             (Some(_), true) => "pass",
             (Some(_), false) => "**FAIL**",
         };
+        let range = m
+            .spread
+            .map(|(lo, hi)| format!("{lo:.4} - {hi:.4}{unit}"))
+            .unwrap_or("-".into());
         let _ = writeln!(
             r,
-            "| {} | {} | {:.4}{unit} | {reference} | {error} | {band} | {result} |",
+            "| {} | {} | {:.4}{unit} | {range} | {reference} | {error} | {band} | {result} |",
             m.run, m.name, m.value
         );
     }
@@ -629,6 +712,7 @@ mod tests {
             reference,
             band: Some(band),
             relative,
+            spread: None,
         }
     }
 

@@ -360,9 +360,13 @@ fn quick_validation_suite_passes_its_bands_and_writes_every_output() {
         1 + 21,
         "frames at 0, 0.05, ..., 1 s"
     );
+    // Frames of the soil; the boundary once, beside them, part 1 of every time.
     let pvd = read(&out_dir.join("frames.pvd"));
-    assert_eq!(pvd.matches("<DataSet").count(), 21);
-    assert_valid_vtu(&out_dir.join("frames/frame_0020.vtu"), 800 + boundary);
+    assert_eq!(pvd.matches(r#"part="0""#).count(), 21);
+    let walls = r#"part="1" file="frames/boundary.vtu""#;
+    assert_eq!(pvd.matches(walls).count(), 21);
+    assert_valid_vtu(&out_dir.join("frames/frame_0020.vtu"), 800);
+    assert_valid_vtu(&out_dir.join("frames/boundary.vtu"), boundary);
     assert!(out_dir.join("profile.png").metadata().unwrap().len() > 10_000);
     for e in std::fs::read_dir(&out_dir).unwrap() {
         assert!(!e.unwrap().file_name().to_string_lossy().contains(".tmp"));

@@ -334,8 +334,7 @@ fn a_growing_run_resumes_from_its_checkpoint_bit_for_bit() {
     for _ in 0..1000 {
         integrator.step(&mut straight).unwrap();
     }
-    let mut resumed = common::through_checkpoint(&straight);
-    let mut again = Integrator::new(&resumed);
+    let (mut resumed, mut again) = common::through_checkpoint_of(&straight, &integrator);
     for _ in 0..1000 {
         integrator.step(&mut straight).unwrap();
         again.step(&mut resumed).unwrap();

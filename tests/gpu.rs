@@ -142,21 +142,17 @@ fn cpu_rates<const D: usize>(
     friction: bool,
 ) -> (Vec<Rate<D>>, Vec<Contact<D>>) {
     let model = Integrator::model(&Parameters::of(sim.case()), sim);
-    let mut soil_cells = sim.cell_list();
-    soil_cells.build(&sim.soil.x);
-    let mut wall_cells = sim.cell_list();
-    wall_cells.build(&walls.x);
-    wall_cells.mark_reach();
+    let (mut list, wall_cells) = sim.neighbour_lists(&walls.x);
+    list.update(&sim.soil.x, &walls.x, &wall_cells);
     let around = Neighbourhood {
         soil: &sim.soil,
         state: &sim.soil.state,
         walls,
-        soil_cells: &soil_cells,
-        wall_cells: &wall_cells,
+        list: &list,
     };
     let mut buffers = Buffers::default();
     model.rates(&around, &mut buffers, friction);
-    let rank = soil_cells.rank();
+    let rank = list.rank();
     let by_index = |k: usize| rank[k] as usize;
     let n = sim.soil.x.len();
     let contacts = buffers.contacts();

@@ -9,52 +9,48 @@
 //! images need no wall state and no extra pass.
 
 use super::{WallCondition, Walls};
-use crate::neighbours::{CellList, inside};
-use crate::pair::{PairSum, Side};
-use crate::space::{Matrix, Real, SymD, Vector};
+use crate::neighbours::NeighbourList;
+use crate::pair::{Image, PairSum, Side};
+use crate::space::{Matrix, Real, Vector};
 
 impl<const D: usize> Side<D> {
     /// The no-slip image (the same for every wall particle).
     #[inline(always)]
-    fn no_slip_image(&self, wall_volume: Real) -> Side<D> {
-        Side {
+    fn no_slip_image(&self, wall_volume: Real) -> Image<D> {
+        Image {
             v: -self.v,
             volume: wall_volume,
-            ..*self
+            mirror: None,
         }
     }
 
-    /// The free-slip image under the reflection `m`.
+    /// The free-slip image across the wall of unit normal `n`.
     #[inline(always)]
-    fn mirror_image(&self, m: &Matrix<D>, wall_volume: Real) -> Side<D> {
-        Side {
-            v: m * self.v,
+    fn mirror_image(&self, n: &Vector<D>, wall_volume: Real) -> Image<D> {
+        Image {
+            v: crate::pair::reflect(n, &self.v),
             volume: wall_volume,
-            stress: SymD::from_upper(&(m * self.stress.matrix() * m)),
-            ..*self
+            mirror: Some(*n),
         }
     }
 }
 
 /// Adds the image of every wall particle inside the support of the soil
-/// particle `me` at `xi` (with artificial stress `my_art`) to `sum`, in a
-/// fixed order; friction walls also report their normals.
+/// particle `me` at position `k` of `list`, now at `xi` (with artificial
+/// stress `my_art`), to `sum`, in the list's order; friction walls also
+/// report their normals.
 #[inline(always)]
 pub(crate) fn add_images<const D: usize>(
     walls: &Walls<D>,
-    wall_cells: &CellList<D>,
-    xi: &Vector<D>,
+    list: &NeighbourList<D>,
+    (k, xi): (usize, &Vector<D>),
     me: &Side<D>,
     my_art: Option<&Matrix<D>>,
-    support: Real,
     sum: &mut impl PairSum<D>,
 ) {
-    if !wall_cells.reaches(xi) {
-        return;
-    }
     let no_slip = me.no_slip_image(walls.volume);
     sum.begin_walls();
-    inside(wall_cells, xi, &walls.x, support, |j, xij, r2| {
+    list.for_each_wall(k, xi, &walls.x, |j, xij, r2| {
         let condition = walls.condition[j];
         let n = &walls.normal[j];
         sum.wall_normal(n);
@@ -64,9 +60,11 @@ pub(crate) fn add_images<const D: usize>(
         if condition == WallCondition::Friction {
             sum.friction_wall(n);
         }
-        let m = Matrix::<D>::identity() - n * n.transpose() * 2.0;
-        let art = my_art.map(|r| m * r * m);
-        sum.add(xij, r2, &me.mirror_image(&m, walls.volume), art.as_ref())
+        let art = my_art.map(|r| {
+            let m = Matrix::<D>::identity() - n * n.transpose() * 2.0;
+            m * r * m
+        });
+        sum.add(xij, r2, &me.mirror_image(n, walls.volume), art.as_ref())
     });
 }
 

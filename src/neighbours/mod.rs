@@ -18,13 +18,18 @@
 //! the first and last columns of cells are neighbours; `for_each_image` gives
 //! each candidate with the shift of its nearest image.
 //!
-//! Two ways to visit neighbours: `for_each_image` (and `inside`) gives one
-//! particle's, for gathers; `for_each_pair` (`pairs`) gives each pair of the
-//! listed particles once, in parallel, for sums added to both sides.
+//! Two ways to visit neighbours: `for_each_image` gives one particle's,
+//! for gathers; the step's pair sums go through `NeighbourList` (`list`),
+//! the Verlet lists built over this grid's forward half-blocks (`pairs`),
+//! which give each pair of soil particles once, in parallel, for sums added
+//! to both sides, and each soil particle's wall neighbours.
 
 use crate::space::{Real, Vector, indices};
 
+mod list;
 mod pairs;
+
+pub use list::{NeighbourList, Reference};
 
 /// Cells per search radius: the block searched reaches this many cells to
 /// each side.
@@ -238,6 +243,12 @@ impl<const D: usize> CellList<D> {
         self.reach[idx / 64] & (1 << (idx % 64)) != 0
     }
 
+    /// The period along x, where the grid wraps.
+    pub fn period(&self) -> Option<Real> {
+        self.periodic_x
+            .then(|| self.dims[0] as Real / self.inv_cell[0])
+    }
+
     /// The particle indices of the last build, cell by cell (by index within
     /// a cell): the order that puts neighbours close in memory.
     pub fn order(&self) -> &[u32] {
@@ -328,28 +339,6 @@ impl<const D: usize> CellList<D> {
             }
         }
     }
-}
-
-/// Calls `f(j, x_ij, r^2)` for every particle j of `cells` with
-/// `0 < r^2 < support^2` (so never i itself). Gathering the candidates into
-/// a batch first, to take the unpredictable test out of the pair loop's
-/// branches, measured 3 % faster in 3D and 7 % slower in 2D: not done.
-#[inline(always)]
-pub fn inside<const D: usize>(
-    cells: &CellList<D>,
-    x: &Vector<D>,
-    positions: &[Vector<D>],
-    support: Real,
-    mut f: impl FnMut(usize, &Vector<D>, Real),
-) {
-    let s2 = support * support;
-    cells.for_each_image(x, |j, x| {
-        let xij = x - positions[j];
-        let r2 = xij.norm_squared();
-        if r2 < s2 && r2 > 0.0 {
-            f(j, &xij, r2);
-        }
-    });
 }
 
 #[cfg(test)]

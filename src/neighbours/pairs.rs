@@ -1,4 +1,5 @@
-//! Each pair of neighbours once: the symmetric pass of the pair sums.
+//! Each pair of neighbours once: the forward half-blocks of cells that the
+//! symmetric pass of the pair sums is built from (`super::list`).
 //!
 //! A pair's kernel gradient, dissipation and artificial stress are the same
 //! for both particles (up to sign), so a pass that visits each pair once and
@@ -17,7 +18,7 @@
 //! same for any number of threads.
 
 use super::{CellList, REACH};
-use crate::space::{Real, Vector};
+use crate::space::Real;
 
 /// The most runs of cells in a forward half-block: the cell's own row and
 /// `((2 REACH + 1)^2 - 1)/2` rows above it in 3D, each in two runs where
@@ -30,13 +31,13 @@ type Run = (usize, usize, Real);
 
 impl<const D: usize> CellList<D> {
     /// Strips of REACH layers of cells along the last axis.
-    fn strips(&self) -> usize {
+    pub(super) fn strips(&self) -> usize {
         self.extent[D - 1].div_ceil(REACH)
     }
 
     /// The position in `order` of the first particle of strip `s` (the
     /// number of particles for `s` past the last strip).
-    fn strip_start(&self, s: usize) -> usize {
+    pub(super) fn strip_start(&self, s: usize) -> usize {
         let layer: usize = self.extent[..D - 1].iter().product();
         let cell = (s * REACH).min(self.extent[D - 1]) * layer;
         self.cell_start[cell] as usize
@@ -121,7 +122,7 @@ impl<const D: usize> CellList<D> {
     /// across a periodic seam within a row), with the shift along x of
     /// `x_a` that gives the pair's nearest image.
     #[inline(always)]
-    fn for_each_forward_pair(&self, s: usize, mut f: impl FnMut(usize, usize, Real)) {
+    pub(super) fn for_each_forward_pair(&self, s: usize, mut f: impl FnMut(usize, usize, Real)) {
         let layer: usize = self.extent[..D - 1].iter().product();
         let layers = s * REACH..((s + 1) * REACH).min(self.extent[D - 1]);
         let mut runs = [(0, 0, 0.0); MAX_RUNS];
@@ -141,107 +142,39 @@ impl<const D: usize> CellList<D> {
             }
         }
     }
-
-    /// Calls `f(x_ab, r^2, sum_a, sum_b)` once for every pair of particles
-    /// closer than `support` (and apart), `x_ab = x_a - x_b` its nearest
-    /// image, with the sums of its two particles: `positions` and `sums` are
-    /// in the list's `order`. In parallel by strips (module doc), the same
-    /// sums for any number of threads.
-    pub fn for_each_pair<A: Send>(
-        &self,
-        positions: &[Vector<D>],
-        support: Real,
-        sums: &mut [A],
-        f: &(impl Fn(&Vector<D>, Real, usize, usize, &mut A, &mut A) + Sync),
-    ) {
-        let strips = self.strips();
-        for colour in 0..2.min(strips) {
-            let count = (strips - colour).div_ceil(2);
-            let offset = self.strip_start(colour);
-            let pass = Strips {
-                cells: self,
-                positions,
-                s2: support * support,
-            };
-            pass.run(colour, count, &mut sums[offset..], offset, f);
-        }
-    }
-}
-
-/// One colour's strips of a pass (`CellList::for_each_pair`).
-struct Strips<'a, const D: usize> {
-    cells: &'a CellList<D>,
-    positions: &'a [Vector<D>],
-    s2: Real,
-}
-
-impl<const D: usize> Strips<'_, D> {
-    /// Runs the `count` strips from `s` of one colour (every other strip),
-    /// `sums` holding the positions from `offset` on: splits them in two
-    /// halves at a strip boundary and runs the halves side by side.
-    fn run<A: Send>(
-        &self,
-        s: usize,
-        count: usize,
-        sums: &mut [A],
-        offset: usize,
-        f: &(impl Fn(&Vector<D>, Real, usize, usize, &mut A, &mut A) + Sync),
-    ) {
-        if count > 1 {
-            let middle = s + 2 * (count / 2);
-            let split = self.cells.strip_start(middle);
-            let (low, high) = sums.split_at_mut(split - offset);
-            rayon::join(
-                || self.run(s, count / 2, low, offset, f),
-                || self.run(middle, count - count / 2, high, split, f),
-            );
-            return;
-        }
-        let positions = self.positions;
-        self.cells.for_each_forward_pair(s, |a, b, shift| {
-            let mut xa = positions[a];
-            xa[0] += shift;
-            let xab = xa - positions[b];
-            let r2 = xab.norm_squared();
-            if r2 < self.s2 && r2 > 0.0 {
-                let (sa, sb) = two(sums, a - offset, b - offset);
-                f(&xab, r2, a, b, sa, sb);
-            }
-        });
-    }
-}
-
-/// The elements `a` and `b != a` of `sums`, both mutable.
-#[inline(always)]
-fn two<A>(sums: &mut [A], a: usize, b: usize) -> (&mut A, &mut A) {
-    if a < b {
-        let (low, high) = sums.split_at_mut(b);
-        (&mut low[a], &mut high[0])
-    } else {
-        let (low, high) = sums.split_at_mut(a);
-        (&mut high[0], &mut low[b])
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::neighbours::NeighbourList;
     use crate::neighbours::tests::random;
+    use crate::space::Vector;
     use std::sync::Mutex;
 
-    /// Every pair within the radius from `for_each_pair`, as particle
-    /// indices `(i, j)`, `i < j`, with `x_i - x_j`; asserts that each
-    /// particle's sum counted its pairs.
+    /// Every pair within the radius from the lists' `for_each_pair` (built
+    /// over `cl`, with a skin), as particle indices `(i, j)`, `i < j`, with
+    /// `x_i - x_j`; asserts that each particle's sum counted its pairs.
     fn pairs<const D: usize>(
-        cl: &CellList<D>,
+        cl: CellList<D>,
         pts: &[Vector<D>],
         radius: Real,
+        skin: Real,
     ) -> Vec<(usize, usize, Vector<D>)> {
+        let mut list = NeighbourList::new(cl, radius, skin);
+        let mut walls = CellList::new(
+            Vector::<D>::zeros(),
+            Vector::<D>::repeat(1.0),
+            radius + skin,
+        );
+        walls.build(&[]);
+        assert!(list.update(pts, &[], &walls));
+        let cl = list.cells();
         let order = cl.order();
         let sorted: Vec<Vector<D>> = order.iter().map(|&i| pts[i as usize]).collect();
         let mut sums = vec![0usize; pts.len()];
         let found = Mutex::new(Vec::new());
-        cl.for_each_pair(&sorted, radius, &mut sums, &|xab, r2, a, b, sa, sb| {
+        list.for_each_pair(&sorted, &mut sums, &|xab, r2, a, b, sa, sb| {
             *sa += 1;
             *sb += 1;
             assert_eq!(xab.norm_squared(), r2);
@@ -294,13 +227,12 @@ mod tests {
         let pts: Vec<Vector<3>> = (0..1500)
             .map(|_| Vector::<3>::new(rnd(), rnd() * 0.5, 0.1 + rnd() * 0.4))
             .collect();
-        let radius = 0.08;
+        let (radius, skin) = (0.08, 0.016);
         let hi = Vector::<3>::new(1.0, 0.5, 1.0);
-        let mut cl = CellList::new(Vector::<3>::zeros(), hi, radius);
-        cl.build(&pts);
+        let cl = CellList::new(Vector::<3>::zeros(), hi, radius + skin);
         let expected = brute(&pts, radius, |x| x);
         assert!(expected.len() > 1000);
-        assert_same(&pairs(&cl, &pts, radius), &expected);
+        assert_same(&pairs(cl, &pts, radius, skin), &expected);
     }
 
     #[test]
@@ -311,10 +243,11 @@ mod tests {
             .map(|_| Vector::<2>::new(rnd() * length, rnd() * 0.6))
             .collect();
         let radius = 0.1;
+        let skin = NeighbourList::<2>::skin(radius, Some(length));
+        assert!(skin > 0.0 && skin < radius);
         let hi = Vector::<2>::new(length, 0.6);
-        let mut cl =
-            CellList::new(Vector::<2>::zeros(), hi, radius).periodic_along_x(length, radius);
-        cl.build(&pts);
+        let cl = CellList::new(Vector::<2>::zeros(), hi, radius + skin)
+            .periodic_along_x(length, radius + skin);
         let nearest =
             |d: Vector<2>| Vector::<2>::new(d[0] - length * (d[0] / length).round(), d[1]);
         let expected = brute(&pts, radius, nearest);
@@ -323,6 +256,70 @@ mod tests {
                 .iter()
                 .any(|&(i, j, _)| (pts[i] - pts[j])[0].abs() > radius)
         );
-        assert_same(&pairs(&cl, &pts, radius), &expected);
+        assert_same(&pairs(cl, &pts, radius, skin), &expected);
+    }
+
+    /// Built at one layout, the lists hold every pair and wall neighbour of
+    /// the particles moved by up to just under half the skin (the pairs
+    /// that came into the support among them), and are rebuilt once one
+    /// particle has moved half the skin.
+    #[test]
+    fn the_lists_hold_while_no_particle_has_moved_half_the_skin() {
+        let mut rnd = random(23);
+        let pts: Vec<Vector<3>> = (0..1200)
+            .map(|_| Vector::<3>::new(rnd(), rnd() * 0.5, 0.2 + rnd() * 0.3))
+            .collect();
+        let walls: Vec<Vector<3>> = (0..40 * 20)
+            .map(|k| Vector::<3>::new(0.025 * (k % 40) as Real, 0.025 * (k / 40) as Real, 0.19))
+            .collect();
+        let (radius, skin) = (0.08, 0.02);
+        let hi = Vector::<3>::new(1.0, 0.5, 1.0);
+        let mut wall_cells = CellList::new(Vector::<3>::zeros(), hi, radius + skin);
+        wall_cells.build(&walls);
+        wall_cells.mark_reach();
+        let mut list = NeighbourList::new(
+            CellList::new(Vector::<3>::zeros(), hi, radius + skin),
+            radius,
+            skin,
+        );
+        assert!(list.update(&pts, &walls, &wall_cells));
+        let moved: Vec<Vector<3>> = pts
+            .iter()
+            .map(|x| {
+                let d = Vector::<3>::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5);
+                x + d.normalize() * (0.4999 * skin * rnd().sqrt())
+            })
+            .collect();
+        assert!(!list.update(&moved, &walls, &wall_cells), "still holds");
+        let order = list.order().to_vec();
+        let sorted: Vec<Vector<3>> = order.iter().map(|&i| moved[i as usize]).collect();
+        let found = Mutex::new(Vec::new());
+        let mut sums = vec![(); pts.len()];
+        list.for_each_pair(&sorted, &mut sums, &|_, _, a, b, _, _| {
+            let (i, j) = (order[a] as usize, order[b] as usize);
+            found.lock().unwrap().push((i.min(j), i.max(j)));
+        });
+        let mut found = found.into_inner().unwrap();
+        found.sort();
+        let expected: Vec<(usize, usize)> = brute(&moved, radius, |x| x)
+            .iter()
+            .map(|p| (p.0, p.1))
+            .collect();
+        let before = brute(&pts, radius, |x| x).len();
+        assert!(expected.len() != before, "the moves changed the pairs");
+        assert_eq!(found, expected);
+        for (k, x) in sorted.iter().enumerate() {
+            let mut seen = Vec::new();
+            list.for_each_wall(k, x, &walls, |j, _, _| seen.push(j));
+            seen.sort();
+            let brute: Vec<usize> = (0..walls.len())
+                .filter(|&j| (x - walls[j]).norm() < radius)
+                .collect();
+            assert_eq!(seen, brute, "particle at {x:?}");
+        }
+        let mut pushed = moved.clone();
+        pushed[7] = pts[7] + Vector::<3>::new(0.5001 * skin, 0.0, 0.0);
+        assert!(list.update(&pushed, &walls, &wall_cells), "rebuilt");
+        assert_eq!(list.builds, 2);
     }
 }

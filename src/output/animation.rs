@@ -127,7 +127,8 @@ pub fn animate(dir: &Path, opts: &Options) -> anyhow::Result<PathBuf> {
         View::Map(MapView::new(dir, &case, opts.dem.as_deref())?)
     } else {
         let first = frames::read(&times[0].1)?;
-        View::Side(SideView::new(&case, &first, &last)?)
+        let walls = frames::boundary(dir)?;
+        View::Side(SideView::new(&case, &first, &last, walls.as_ref())?)
     };
     let digits = (-case.time.output_interval.log10().floor()).max(0.0) as usize;
     let path = dir.join(FILE);
@@ -397,17 +398,28 @@ struct SideView {
     plot: (u32, u32),
     /// The particles' radius in pixels.
     radius: i32,
-    /// Draw the boundary particles (2D: a 3D tank's side walls would hide the soil).
+    /// The boundary particles drawn (2D: a 3D tank's side walls would hide
+    /// the soil), where the frames have them apart (`frames::boundary`).
+    walls: Vec<[Real; 3]>,
+    /// Draw the boundary particles the frames hold (frames of runs that
+    /// wrote the boundary into each).
     boundary: bool,
     measured: Option<Vec<(Real, Real)>>,
 }
 
 impl SideView {
-    /// The extent of every particle of the first frame and of the soil of
-    /// the last, with a margin.
-    fn new(case: &Case, first: &Frame, last: &Frame) -> anyhow::Result<SideView> {
+    /// The extent of every particle of the first frame, of the boundary's
+    /// and of the soil of the last, with a margin.
+    fn new(
+        case: &Case,
+        first: &Frame,
+        last: &Frame,
+        boundary: Option<&Frame>,
+    ) -> anyhow::Result<SideView> {
+        let walls = boundary.map_or(&[][..], |b| &b.x[..]);
         let points = (0..first.x.len())
             .map(|i| first.x[i])
+            .chain(walls.iter().copied())
             .chain(last.soil().map(|i| last.x[i]));
         let (mut x, mut z) = (
             (Real::INFINITY, Real::NEG_INFINITY),
@@ -435,6 +447,11 @@ impl SideView {
             z,
             plot: (width, height),
             radius: ((0.5 * dx * pixels_per_metre).round() as i32).max(1),
+            walls: if case.dimension == 2 {
+                walls.to_vec()
+            } else {
+                Vec::new()
+            },
             boundary: case.dimension == 2,
             measured,
         })
@@ -458,12 +475,10 @@ impl SideView {
         };
         if self.boundary {
             let grey = RGBColor(170, 170, 170);
+            let at = |x: &[Real; 3]| Circle::new((x[0], x[2]), self.radius, grey.filled());
+            let held = (0..frame.x.len()).filter(|&i| !frame.soil[i]);
             chart
-                .draw_series(
-                    (0..frame.x.len())
-                        .filter(|&i| !frame.soil[i])
-                        .map(|i| dot(i, grey)),
-                )
+                .draw_series(self.walls.iter().chain(held.map(|i| &frame.x[i])).map(at))
                 .map_err(|e| e.to_string())?;
         }
         chart

@@ -69,8 +69,12 @@ pub fn rows<'a, const D: usize>(
     walls: &'a Walls<D>,
     wall_density: Real,
 ) -> impl Iterator<Item = Row> + 'a {
-    let s = soil
-        .by_id()
+    soil_rows(soil).chain(boundary_rows(walls, wall_density))
+}
+
+/// The soil particles, in the order of their ids.
+pub fn soil_rows<const D: usize>(soil: &Soil<D>) -> impl Iterator<Item = Row> + '_ {
+    soil.by_id()
         .into_iter()
         .map(move |i| i as usize)
         .map(move |i| Row {
@@ -82,8 +86,15 @@ pub fn rows<'a, const D: usize>(
             adps: soil.adps[i],
             material: soil.material[i],
             soil: true,
-        });
-    let w = walls.x.iter().map(move |x| Row {
+        })
+}
+
+/// The boundary particles: at rest, at `wall_density`, without stress.
+pub fn boundary_rows<const D: usize>(
+    walls: &Walls<D>,
+    wall_density: Real,
+) -> impl Iterator<Item = Row> + '_ {
+    walls.x.iter().map(move |x| Row {
         x: xyz(x),
         v: [0.0; 3],
         rho: wall_density,
@@ -92,8 +103,7 @@ pub fn rows<'a, const D: usize>(
         adps: 0.0,
         material: 0,
         soil: false,
-    });
-    s.chain(w)
+    })
 }
 
 #[cfg(test)]

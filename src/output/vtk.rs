@@ -6,54 +6,51 @@
 use super::Row;
 use crate::files::atomic_write;
 use crate::space::Real;
+use std::io::Write;
 use std::path::Path;
 
+/// How one array's values of row k are written, little-endian.
+type Put = fn(usize, &Row, &mut dyn Write) -> std::io::Result<()>;
+
+fn f64s(w: &mut dyn Write, values: &[Real]) -> std::io::Result<()> {
+    values
+        .iter()
+        .try_for_each(|v| w.write_all(&v.to_le_bytes()))
+}
+
+/// The arrays of a frame: name, VTK type, components, bytes per value, and
+/// the values of row k.
+const ARRAYS: [(&str, &str, usize, usize, Put); 11] = [
+    ("points", "Float64", 3, 8, |_, r, w| f64s(w, &r.x)),
+    ("connectivity", "Int64", 1, 8, |k, _, w| {
+        w.write_all(&(k as i64).to_le_bytes())
+    }),
+    ("offsets", "Int64", 1, 8, |k, _, w| {
+        w.write_all(&(k as i64 + 1).to_le_bytes())
+    }),
+    ("types", "UInt8", 1, 1, |_, _, w| w.write_all(&[1])),
+    ("velocity", "Float64", 3, 8, |_, r, w| f64s(w, &r.v)),
+    ("density", "Float64", 1, 8, |_, r, w| f64s(w, &[r.rho])),
+    ("pressure", "Float64", 1, 8, |_, r, w| f64s(w, &[r.p])),
+    ("stress", "Float64", 6, 8, |_, r, w| f64s(w, &r.s)),
+    ("adps", "Float64", 1, 8, |_, r, w| f64s(w, &[r.adps])),
+    ("material", "Int32", 1, 4, |_, r, w| {
+        w.write_all(&(r.material as i32).to_le_bytes())
+    }),
+    ("soil", "UInt8", 1, 1, |_, r, w| {
+        w.write_all(&[r.soil as u8])
+    }),
+];
+
 /// Writes particles as VTK vertex cells with their fields as point data.
-pub fn write_vtu(path: &Path, rows: impl Iterator<Item = Row>) -> std::io::Result<()> {
-    let rows: Vec<Row> = rows.collect();
-    let n = rows.len();
-    let f64s = |f: &dyn Fn(&Row) -> Vec<Real>| -> Vec<u8> {
-        rows.iter()
-            .flat_map(f)
-            .flat_map(|v| v.to_le_bytes())
-            .collect()
-    };
-    // (name, VTK type, components, little-endian bytes)
-    let arrays: Vec<(&str, &str, usize, Vec<u8>)> = vec![
-        ("points", "Float64", 3, f64s(&|r| r.x.to_vec())),
-        (
-            "connectivity",
-            "Int64",
-            1,
-            (0..n as i64).flat_map(|i| i.to_le_bytes()).collect(),
-        ),
-        (
-            "offsets",
-            "Int64",
-            1,
-            (1..=n as i64).flat_map(|i| i.to_le_bytes()).collect(),
-        ),
-        ("types", "UInt8", 1, vec![1u8; n]),
-        ("velocity", "Float64", 3, f64s(&|r| r.v.to_vec())),
-        ("density", "Float64", 1, f64s(&|r| vec![r.rho])),
-        ("pressure", "Float64", 1, f64s(&|r| vec![r.p])),
-        ("stress", "Float64", 6, f64s(&|r| r.s.to_vec())),
-        ("adps", "Float64", 1, f64s(&|r| vec![r.adps])),
-        (
-            "material",
-            "Int32",
-            1,
-            rows.iter()
-                .flat_map(|r| (r.material as i32).to_le_bytes())
-                .collect(),
-        ),
-        (
-            "soil",
-            "UInt8",
-            1,
-            rows.iter().map(|r| r.soil as u8).collect(),
-        ),
-    ];
+/// `rows` gives the particles anew for each array, so that a frame is
+/// written as it is read, whatever its size (the terrain of a field case
+/// is millions of particles).
+pub fn write_vtu<I: Iterator<Item = Row>>(
+    path: &Path,
+    rows: impl Fn() -> I,
+) -> std::io::Result<()> {
+    let n = rows().count();
     atomic_write(path, |w| {
         writeln!(w, r#"<?xml version="1.0"?>"#)?;
         writeln!(
@@ -65,7 +62,7 @@ pub fn write_vtu(path: &Path, rows: impl Iterator<Item = Row>) -> std::io::Resul
             r#"<UnstructuredGrid><Piece NumberOfPoints="{n}" NumberOfCells="{n}">"#
         )?;
         let mut offset = 0usize;
-        for (k, (name, ty, comps, bytes)) in arrays.iter().enumerate() {
+        for (k, (name, ty, comps, size, _)) in ARRAYS.iter().enumerate() {
             match k {
                 0 => writeln!(w, "<Points>")?,
                 1 => writeln!(w, "<Cells>")?,
@@ -76,7 +73,7 @@ pub fn write_vtu(path: &Path, rows: impl Iterator<Item = Row>) -> std::io::Resul
                 w,
                 r#"<DataArray type="{ty}" Name="{name}" NumberOfComponents="{comps}" format="appended" offset="{offset}"/>"#
             )?;
-            offset += 8 + bytes.len();
+            offset += 8 + n * comps * size;
             match k {
                 0 => writeln!(w, "</Points>")?,
                 3 => writeln!(w, "</Cells>")?,
@@ -85,16 +82,25 @@ pub fn write_vtu(path: &Path, rows: impl Iterator<Item = Row>) -> std::io::Resul
         }
         writeln!(w, "</PointData></Piece></UnstructuredGrid>")?;
         write!(w, r#"<AppendedData encoding="raw">_"#)?;
-        for (_, _, _, bytes) in &arrays {
-            w.write_all(&(bytes.len() as u64).to_le_bytes())?;
-            w.write_all(bytes)?;
+        for (_, _, comps, size, put) in &ARRAYS {
+            w.write_all(&((n * comps * size) as u64).to_le_bytes())?;
+            for (k, row) in rows().enumerate() {
+                put(k, &row, w)?;
+            }
         }
         writeln!(w, "</AppendedData></VTKFile>")
     })
 }
 
-/// The ParaView collection listing every frame with its time.
-pub fn write_pvd(path: &Path, frames: &[(Real, String)]) -> std::io::Result<()> {
+/// The ParaView collection listing every frame with its time, each as
+/// part 0, and with each the `boundary` file (written once: the walls and
+/// terrain do not move) as part 1, so that ParaView shows both at every
+/// time.
+pub fn write_pvd(
+    path: &Path,
+    frames: &[(Real, String)],
+    boundary: Option<&str>,
+) -> std::io::Result<()> {
     atomic_write(path, |w| {
         writeln!(w, r#"<?xml version="1.0"?>"#)?;
         writeln!(
@@ -103,6 +109,9 @@ pub fn write_pvd(path: &Path, frames: &[(Real, String)]) -> std::io::Result<()> 
         )?;
         for (t, file) in frames {
             writeln!(w, r#"<DataSet timestep="{t}" part="0" file="{file}"/>"#)?;
+            if let Some(boundary) = boundary {
+                writeln!(w, r#"<DataSet timestep="{t}" part="1" file="{boundary}"/>"#)?;
+            }
         }
         writeln!(w, "</Collection></VTKFile>")
     })

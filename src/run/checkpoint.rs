@@ -1,7 +1,8 @@
 //! Checkpoints: everything a run needs to continue bit-identically (the
 //! resolved case, how many of its stages have been applied, the soil state,
-//! the clock, the report so far and the output bookkeeping), as
-//! `checkpoint.bin` in the run folder: the magic `TALUSCK9` (the format's
+//! the clock, the report so far, the output bookkeeping and, from the CPU,
+//! where its neighbour lists were built), as
+//! `checkpoint.bin` in the run folder: the magic `TALUSCKB` (the format's
 //! version), one byte for the dimension, the CRC-32 of the payload (4 bytes,
 //! little-endian), then the payload, the state encoded by postcard (serde).
 //! Written atomically; read only when the checksum matches, so a damaged
@@ -10,6 +11,7 @@
 use crate::case::Case;
 use crate::entrainment::Entrainment;
 use crate::files::atomic_write;
+use crate::integrator::Resume;
 use crate::output::csv::SeriesRow;
 use crate::particles::Soil;
 use crate::report::Report;
@@ -19,7 +21,7 @@ use crate::space::Real;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-const MAGIC: &[u8; 8] = b"TALUSCKA";
+const MAGIC: &[u8; 8] = b"TALUSCKB";
 pub const FILE: &str = "checkpoint.bin";
 
 #[derive(Serialize, Deserialize)]
@@ -43,6 +45,9 @@ pub struct Checkpoint<const D: usize> {
     pub entrainment: Option<Entrainment>,
     /// Wall seconds of all earlier segments of the run.
     pub wall_seconds: Real,
+    /// The CPU integrator's state (`integrator::Resume`); none from the
+    /// device, which keeps no lists.
+    pub integrator: Option<Resume<D>>,
 }
 
 impl<const D: usize> Checkpoint<D> {

@@ -2,7 +2,9 @@
 //! animate` draws. Row k of `series.csv` was written with frame k
 //! (`frames/frame_<k>.vtu` or `.csv`; the last one of a diverged run is
 //! `frames/last_good`), so the series gives each frame its time whatever
-//! the frame format.
+//! the frame format. A frame holds the soil; the boundary's particles,
+//! which do not move, are written once beside them (`frames/boundary.vtu`
+//! or `.csv`, `boundary`); frames of runs before that hold both.
 
 use crate::output::csv::PARTICLE_HEADER;
 use crate::space::Real;
@@ -29,6 +31,20 @@ impl Frame {
         let [a, b, c] = self.v[i];
         (a * a + b * b + c * c).sqrt()
     }
+}
+
+/// The stem of the boundary's file in `frames/`.
+pub const BOUNDARY: &str = "boundary";
+
+/// The boundary's particles of the run in `dir` (`frames/boundary.vtu` or
+/// `.csv`), where its frames have them apart.
+pub fn boundary(dir: &Path) -> anyhow::Result<Option<Frame>> {
+    ["vtu", "csv"]
+        .map(|e| dir.join("frames").join(format!("{BOUNDARY}.{e}")))
+        .into_iter()
+        .find(|p| p.is_file())
+        .map(|p| read(&p))
+        .transpose()
 }
 
 /// The times and files of the frames in `dir`, in order.
@@ -210,7 +226,7 @@ mod tests {
     fn frames_read_back_as_written() {
         let dir = tempfile::tempdir().unwrap();
         let (vtu, csv) = (dir.path().join("f.vtu"), dir.path().join("f.csv"));
-        write_vtu(&vtu, rows().into_iter()).unwrap();
+        write_vtu(&vtu, || rows().into_iter()).unwrap();
         write_particles(&csv, rows().into_iter()).unwrap();
         for path in [vtu, csv] {
             let f = read(&path).unwrap();
@@ -228,7 +244,7 @@ mod tests {
     fn a_truncated_frame_is_an_error() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("f.vtu");
-        write_vtu(&path, rows().into_iter()).unwrap();
+        write_vtu(&path, || rows().into_iter()).unwrap();
         let bytes = std::fs::read(&path).unwrap();
         std::fs::write(&path, &bytes[..bytes.len() - 40]).unwrap();
         let e = format!("{:#}", read(&path).err().unwrap());

@@ -11,9 +11,9 @@ use crate::case::{Case, FrameFormat};
 use crate::files::lock_folder;
 use crate::gpu::Gpu;
 use crate::gpu::step::DeviceIntegrator;
-use crate::integrator::{Diverged, Integrator};
+use crate::integrator::{self, Diverged, Integrator};
 use crate::output::csv::{SeriesRow, write_particles, write_series};
-use crate::output::{animation, rows, vtk};
+use crate::output::{animation, boundary_rows, rows, soil_rows, vtk};
 use crate::report::{Report, Results, page};
 use crate::scene::Scene;
 use crate::simulation::Simulation;
@@ -107,6 +107,21 @@ impl<const D: usize> Stepper<D> {
         matches!(self, Stepper::Gpu(device) if device.1.takes_hazard())
     }
 
+    /// What a checkpoint keeps of the stepper: the CPU integrator's state.
+    fn resume_state(&self) -> Option<integrator::Resume<D>> {
+        match self {
+            Stepper::Cpu(integrator) => Some(integrator.resume_state()),
+            Stepper::Gpu(_) => None,
+        }
+    }
+
+    /// Takes up the state a checkpoint kept (`resume_state`).
+    fn resume(&mut self, sim: &Simulation<D>, state: Option<&integrator::Resume<D>>) {
+        if let (Stepper::Cpu(integrator), Some(state)) = (self, state) {
+            integrator.resume(sim, state);
+        }
+    }
+
     /// What `summary.json` names the device by.
     fn name(&self) -> String {
         match self {
@@ -186,9 +201,11 @@ impl<'a, const D: usize> Runner<'a, D> {
         c.case
             .revalidate(&format!("{} (its case)", file.display()))?;
         let sim = c.simulation().map_err(anyhow::Error::msg)?;
+        let mut stepper = Stepper::new(&sim, opts.device)?;
+        stepper.resume(&sim, c.integrator.as_ref());
         Ok(Self {
             _lock: lock_folder(&opts.out).map_err(anyhow::Error::msg)?,
-            stepper: Stepper::new(&sim, opts.device)?,
+            stepper,
             sim,
             report: c.report,
             opts,
@@ -219,6 +236,7 @@ impl<'a, const D: usize> Runner<'a, D> {
             lost_volume: sim.lost_volume,
             entrainment: sim.entrainment.clone(),
             wall_seconds: wall,
+            integrator: self.stepper.resume_state(),
         }
         .write(&self.opts.out)
         .context("writing the checkpoint")
@@ -363,19 +381,42 @@ impl<'a, const D: usize> Runner<'a, D> {
             moving_volume: sim.moving_volume(rest),
         });
         write_series(&self.path("series.csv"), &self.series)?;
-        let all = || rows(&sim.soil, &sim.walls, sim.case().material.density);
         let format = sim.case().output.frames;
-        if matches!(format, FrameFormat::Vtu | FrameFormat::Both) {
-            let file = format!("{name}.vtu");
-            vtk::write_vtu(&self.path("frames").join(&file), all())?;
-            self.frames.push((sim.time, format!("frames/{file}")));
-            vtk::write_pvd(&self.path("frames.pvd"), &self.frames)?;
+        let vtu = matches!(format, FrameFormat::Vtu | FrameFormat::Both);
+        let csv = matches!(format, FrameFormat::Csv | FrameFormat::Both);
+        if self.frames.is_empty() {
+            self.write_boundary(vtu, csv)?;
         }
-        if matches!(format, FrameFormat::Csv | FrameFormat::Both) {
-            write_particles(&self.path("frames").join(format!("{name}.csv")), all())?;
+        if vtu {
+            let file = format!("{name}.vtu");
+            vtk::write_vtu(&self.path("frames").join(&file), || soil_rows(&sim.soil))?;
+            self.frames.push((sim.time, format!("frames/{file}")));
+            let boundary = format!("frames/{}.vtu", frames::BOUNDARY);
+            vtk::write_pvd(&self.path("frames.pvd"), &self.frames, Some(&boundary))?;
+        }
+        if csv {
+            let path = self.path("frames").join(format!("{name}.csv"));
+            write_particles(&path, soil_rows(&sim.soil))?;
             if format == FrameFormat::Csv {
                 self.frames.push((sim.time, format!("frames/{name}.csv")));
             }
+        }
+        Ok(())
+    }
+
+    /// The boundary's particles, once, beside the frames (`frames/boundary.vtu`
+    /// or `.csv`): the walls and the terrain do not move, and a field case's
+    /// terrain is most of its particles (97 % of a frame of the Frank Slide
+    /// at dx 20 m when every frame held it).
+    fn write_boundary(&self, vtu: bool, csv: bool) -> anyhow::Result<()> {
+        let sim = &self.sim;
+        let boundary = || boundary_rows(&sim.walls, sim.case().material.density);
+        let path = self.path("frames").join(frames::BOUNDARY);
+        if vtu {
+            vtk::write_vtu(&path.with_extension("vtu"), boundary)?;
+        }
+        if csv {
+            write_particles(&path.with_extension("csv"), boundary())?;
         }
         Ok(())
     }

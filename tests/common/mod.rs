@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use talus::case::{Case, Column, Setup};
-use talus::integrator::Integrator;
+use talus::integrator::{Integrator, Resume};
 use talus::report::Report;
 use talus::run::checkpoint::{self, Checkpoint};
 use talus::scene::Scene;
@@ -191,11 +191,34 @@ pub fn through_checkpoint<const D: usize>(sim: &Simulation<D>) -> Simulation<D> 
     through_checkpoint_with(sim, &Report::new(sim)).0
 }
 
+/// `sim` stepped by `integrator` through its checkpoint file and back, with
+/// the integrator `talus resume` makes of it.
+pub fn through_checkpoint_of<const D: usize>(
+    sim: &Simulation<D>,
+    integrator: &Integrator<D>,
+) -> (Simulation<D>, Integrator<D>) {
+    let (sim, _, state) = through_file(sim, &Report::new(sim), Some(integrator.resume_state()));
+    let mut resumed = Integrator::new(&sim);
+    resumed.resume(&sim, state.as_ref().unwrap());
+    (sim, resumed)
+}
+
 /// `sim` and its `report` through the checkpoint file and back.
 pub fn through_checkpoint_with<const D: usize>(
     sim: &Simulation<D>,
     report: &Report,
 ) -> (Simulation<D>, Report) {
+    let (sim, report, _) = through_file(sim, report, None);
+    (sim, report)
+}
+
+/// `sim`, its `report` and an integrator's state through the checkpoint
+/// file and back.
+fn through_file<const D: usize>(
+    sim: &Simulation<D>,
+    report: &Report,
+    integrator: Option<Resume<D>>,
+) -> (Simulation<D>, Report, Option<Resume<D>>) {
     let dir = tempfile::tempdir().unwrap();
     Checkpoint {
         case: sim.case().clone(),
@@ -211,10 +234,11 @@ pub fn through_checkpoint_with<const D: usize>(
         lost_volume: sim.lost_volume,
         entrainment: sim.entrainment.clone(),
         wall_seconds: 0.0,
+        integrator,
     }
     .write(dir.path())
     .unwrap();
     let (_, payload) = checkpoint::read(dir.path()).unwrap();
     let c = Checkpoint::<D>::decode(&payload).unwrap();
-    (c.simulation().unwrap(), c.report)
+    (c.simulation().unwrap(), c.report, c.integrator)
 }
