@@ -391,6 +391,13 @@ fn prepare(
 /// front is what is achieved, not the 3 % aim it misses.
 const BUI_FRONT_PERCENT: (Real, Real) = (-3.0, 12.0);
 const BUI_SURFACE_RMS_MM: (Real, Real) = (0.0, 3.0);
+/// The surface band of the mu(I) runs: the aim of 3 mm lies inside the
+/// spread round-off gives their surface at 5 mm (2.0 to 3.6 mm over ten
+/// runs perturbed by 1e-8, median 2.7 mm: docs/validation.md, "round-off
+/// and the bands"), so a band of 3 mm tested the rounding, not the model;
+/// 4 mm is the spread's upper end with a bin of margin. Their surface at
+/// 2.5 mm is 1.5 mm.
+const BUI_MU_I_SURFACE_RMS_MM: (Real, Real) = (0.0, 4.0);
 const BUI_WALL_M: (Real, Real) = (-0.001, 0.001);
 const BUI_FAILURE_RMS_MM: (Real, Real) = (0.0, 7.0);
 
@@ -470,7 +477,11 @@ fn metrics_of(entry: &Entry, s: &Summary) -> Vec<Metric> {
                 "mm",
                 r.surface_rms_m * 1e3,
                 None,
-                Some(BUI_SURFACE_RMS_MM),
+                Some(if entry.study.mu_i() {
+                    BUI_MU_I_SURFACE_RMS_MM
+                } else {
+                    BUI_SURFACE_RMS_MM
+                }),
                 false,
             ));
             if let Some(f) = r.failure_line_rms_m {

@@ -214,11 +214,6 @@ fn a_run_on_a_thin_layer_accounts_for_what_it_entrains() {
     let summary = run(dir.path(), common::FIELD_2D, &sets);
     let (released, entrained, unmade) = volumes_add_up(&summary["field"]);
     assert!((released - 80.0).abs() < 1e-9, "released {released} m^2");
-    // Measured 1.2 % (within half a particle per block of three columns).
-    assert!(
-        unmade.abs() < 0.05 * entrained,
-        "{unmade} of {entrained} m^2 not made"
-    );
     let csv = std::fs::read_to_string(dir.path().join("out/hazard.csv")).unwrap();
     let mut rows = csv.lines();
     let head: Vec<&str> = rows.next().unwrap().split(',').collect();
@@ -226,6 +221,22 @@ fn a_run_on_a_thin_layer_accounts_for_what_it_entrains() {
     let depths: Vec<f64> = rows
         .map(|r| r.split(',').nth(col).unwrap().parse().unwrap_or(0.0))
         .collect();
+    // What is owed lies within half a particle (dx^2 = 0.25 m^2) per block
+    // of three columns the flow eroded, either way (one block of margin for
+    // the map's columns against the layer's). Measured 1.2 % of the
+    // entrained volume on one build, 4.6 to 7.3 % on this and the one
+    // before with the spacing scaled by 1 +- 1e-8 (the run's outcome is
+    // as chaotic as a collapse's: docs/validation.md).
+    let blocks: std::collections::BTreeSet<usize> = (0..depths.len())
+        .filter(|&k| depths[k] > 0.0)
+        .map(|k| k / 3)
+        .collect();
+    let bound = 0.5 * 0.25 * (blocks.len() + 1) as f64;
+    assert!(
+        unmade.abs() < bound,
+        "{unmade} of {entrained} m^2 not made, over {} blocks",
+        blocks.len()
+    );
     let on_map: f64 = depths.iter().sum::<f64>() * 0.5;
     assert!(
         (on_map - entrained).abs() < 1e-9 * entrained,

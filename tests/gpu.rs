@@ -60,11 +60,18 @@ fn the_device_sorts_particles_by_column_in_the_cpus_order_of_cells() {
     }
 }
 
-/// The CPU's order and rank by cell, regrouped by column.
-fn by_column<const D: usize>(cpu: &CellList<D>, x: &[Vector<D>]) -> (Vec<u32>, Vec<u32>) {
+/// The CPU's order and rank by cell, regrouped by column: `plan` gives a
+/// point's cell coordinates along the plan axes (the CPU may store its
+/// cells along other axes; within a column they come by vertical cell
+/// whatever the axes).
+fn by_column<const D: usize>(
+    cpu: &CellList<D>,
+    x: &[Vector<D>],
+    plan: impl Fn(&Vector<D>) -> Vec<usize>,
+) -> (Vec<u32>, Vec<u32>) {
     let column = |i: u32| {
-        let c = cpu.coords(&x[i as usize]);
-        c[..D - 1].iter().rev().fold(0, |l, &c| l * 100_000 + c)
+        let c = plan(&x[i as usize]);
+        c.iter().rev().fold(0, |l, &c| l * 100_000 + c)
     };
     let mut order = cpu.order().to_vec();
     order.sort_by_key(|&i| column(i));
@@ -86,7 +93,17 @@ fn check_order<const D: usize>(gpu: &Gpu, points: &[Vec<Real>]) {
     let device = DeviceCells::new(gpu, (lo, hi), (radius, None), x.len()).unwrap();
     let flat = |x: &[Vector<D>]| -> Vec<f64> { x.iter().flat_map(|p| p.iter().copied()).collect() };
     device.build(gpu, &gpu.buffer("x", &flat(&x)));
-    let (order, rank) = by_column(&cpu, &x);
+    // Cells of half the radius from the origin, along the box's plan axes,
+    // the particles beyond its sides in its edge cells (as
+    // `CellList::coords` works them out).
+    let (cell, inv_cell) = (radius / 2.0, 1.0 / (radius / 2.0));
+    let last = ((hi[0] - lo[0]) / cell).ceil() as usize - 1;
+    let plan = |p: &Vector<D>| {
+        (0..D - 1)
+            .map(|a| ((p[a] * inv_cell).max(0.0) as usize).min(last))
+            .collect()
+    };
+    let (order, rank) = by_column(&cpu, &x, plan);
     assert_ne!(order, cpu.order(), "{D}D: the columns regroup the cells");
     assert_eq!(device.order(gpu), order, "{D}D order");
     assert_eq!(device.rank(gpu), rank, "{D}D rank");
@@ -94,7 +111,7 @@ fn check_order<const D: usize>(gpu: &Gpu, points: &[Vec<Real>]) {
     let moved: Vec<Vector<D>> = x.iter().map(|p| p * 0.5).collect();
     cpu.build(&moved);
     device.build(gpu, &gpu.buffer("x", &flat(&moved)));
-    let (order, rank) = by_column(&cpu, &moved);
+    let (order, rank) = by_column(&cpu, &moved, plan);
     assert_eq!(device.order(gpu), order, "{D}D order, rebuilt");
     assert_eq!(device.rank(gpu), rank, "{D}D rank, rebuilt");
     // Periodic along x over 0.29 m (cells that do not divide the box).
@@ -104,7 +121,8 @@ fn check_order<const D: usize>(gpu: &Gpu, points: &[Vec<Real>]) {
     device.build(gpu, &gpu.buffer("x", &flat(&x)));
     assert_eq!(
         device.order(gpu),
-        by_column(&cpu, &x).0,
+        // Along a periodic x the cells keep the box's axes.
+        by_column(&cpu, &x, |p| cpu.coords(p)[..D - 1].to_vec()).0,
         "{D}D order, periodic"
     );
 }

@@ -41,6 +41,12 @@ pub struct CellList<const D: usize> {
     inv_cell: Vector<D>,
     /// Whether axis 0 wraps around.
     periodic_x: bool,
+    /// The axis of the box each axis of the cells is (`build`): the last,
+    /// whose layers make the strips of the pair pass (`pairs`), the longest
+    /// the particles occupy, the others in the box's order; the box's own
+    /// order along a periodic x. `dims`, `origin` and `inv_cell` are by
+    /// the box's axes, every other per-axis array by the cells'.
+    axes: [usize; D],
     /// Cells of the whole box along each axis.
     dims: [usize; D],
     /// The occupied block of the last build: first cell and extent per axis.
@@ -71,6 +77,7 @@ impl<const D: usize> CellList<D> {
             origin: lo,
             inv_cell: Vector::<D>::repeat(1.0 / cell_size),
             periodic_x: false,
+            axes: std::array::from_fn(|a| a),
             dims,
             first: [0; D],
             extent: [0; D],
@@ -95,14 +102,14 @@ impl<const D: usize> CellList<D> {
         self
     }
 
-    /// Cell coordinates in the whole box (clamped to it).
+    /// Cell coordinates in the whole box (clamped to it), by the cells' axes.
     #[inline]
     pub fn coords(&self, x: &Vector<D>) -> [usize; D] {
         let mut c = [0usize; D];
-        for a in 0..D {
+        for (c, &b) in c.iter_mut().zip(&self.axes) {
             // Truncation is the floor for the non-negative values kept here.
-            let f = ((x[a] - self.origin[a]) * self.inv_cell[a]).max(0.0);
-            c[a] = (f as usize).min(self.dims[a] - 1);
+            let f = ((x[b] - self.origin[b]) * self.inv_cell[b]).max(0.0);
+            *c = (f as usize).min(self.dims[b] - 1);
         }
         c
     }
@@ -135,9 +142,15 @@ impl<const D: usize> CellList<D> {
         k
     }
 
-    /// Buckets `positions` by cell (counting sort over the occupied block).
+    /// Buckets `positions` by cell (counting sort over the occupied block),
+    /// the strips' axis the block's longest (`axes`): a flow spread over a
+    /// plain lies in two or three strips along the vertical, and the pair
+    /// pass's two colours then ran on one thread each (the Frank Slide's
+    /// deposit at dx 20 m: 2,168 and 1,859 of its 4,510 particles in two
+    /// strips).
     pub fn build(&mut self, positions: &[Vector<D>]) {
         self.reach.clear();
+        self.axes = std::array::from_fn(|a| a);
         let n = positions.len();
         let mut lo = [usize::MAX; D];
         let mut hi = [0usize; D];
@@ -150,6 +163,13 @@ impl<const D: usize> CellList<D> {
         }
         if n == 0 {
             lo = [0; D];
+        }
+        if !self.periodic_x && n > 0 {
+            // On a tie the last axis: the box's own order.
+            let longest = (0..D).max_by_key(|&a| hi[a] - lo[a]).expect("D > 0");
+            let mut axes = (0..D).filter(|&a| a != longest).chain([longest]);
+            self.axes = std::array::from_fn(|_| axes.next().expect("D axes"));
+            (lo, hi) = (self.axes.map(|b| lo[b]), self.axes.map(|b| hi[b]));
         }
         if self.periodic_x {
             (lo[0], hi[0]) = (0, self.dims[0] - 1);
@@ -428,6 +448,36 @@ pub(crate) mod tests {
                 }
             }
             assert!(near > 100 && far > 100);
+        }
+    }
+
+    /// A layer spread wide and thin is cut into strips along its longest
+    /// axis (the pair pass's parallelism), not along the vertical, and
+    /// still finds every neighbour.
+    #[test]
+    fn a_flat_layer_is_cut_into_strips_along_its_longest_axis() {
+        let mut rnd = random(31);
+        let pts: Vec<Vector<3>> = (0..3000)
+            .map(|_| Vector::<3>::new(rnd() * 0.5, rnd(), 0.5 + 0.04 * rnd()))
+            .collect();
+        let radius = 0.05;
+        let hi = Vector::<3>::new(0.5, 1.0, 1.0);
+        let mut cl = CellList::new(Vector::<3>::zeros(), hi, radius);
+        cl.build(&pts);
+        assert_eq!(cl.axes, [0, 2, 1], "strips along y, runs along x");
+        assert_eq!(cl.strips(), 20, "1 m of cells of 0.025 m, two a strip");
+        for (i, xi) in pts.iter().enumerate().step_by(29) {
+            let mut found = Vec::new();
+            cl.for_each_candidate(xi, |j| {
+                if (xi - pts[j]).norm() < radius {
+                    found.push(j)
+                }
+            });
+            found.sort();
+            let brute: Vec<usize> = (0..pts.len())
+                .filter(|&j| (xi - pts[j]).norm() < radius)
+                .collect();
+            assert_eq!(found, brute, "particle {i}");
         }
     }
 
