@@ -386,7 +386,18 @@ pub(crate) mod tests {
             radius,
         );
         cl.build(&pts);
-        for (i, xi) in pts.iter().enumerate().step_by(37) {
+        assert_finds_the_brute_force_neighbours(&cl, &pts, radius, 37);
+    }
+
+    /// Every `step`-th particle of `pts` finds, among its candidates, the
+    /// particles within `radius` that a search over all of them finds.
+    fn assert_finds_the_brute_force_neighbours(
+        cl: &CellList<3>,
+        pts: &[Vector<3>],
+        radius: Real,
+        step: usize,
+    ) {
+        for (i, xi) in pts.iter().enumerate().step_by(step) {
             let mut found = Vec::new();
             cl.for_each_candidate(xi, |j| {
                 if (xi - pts[j]).norm() < radius {
@@ -466,19 +477,7 @@ pub(crate) mod tests {
         cl.build(&pts);
         assert_eq!(cl.axes, [0, 2, 1], "strips along y, runs along x");
         assert_eq!(cl.strips(), 20, "1 m of cells of 0.025 m, two a strip");
-        for (i, xi) in pts.iter().enumerate().step_by(29) {
-            let mut found = Vec::new();
-            cl.for_each_candidate(xi, |j| {
-                if (xi - pts[j]).norm() < radius {
-                    found.push(j)
-                }
-            });
-            found.sort();
-            let brute: Vec<usize> = (0..pts.len())
-                .filter(|&j| (xi - pts[j]).norm() < radius)
-                .collect();
-            assert_eq!(found, brute, "particle {i}");
-        }
+        assert_finds_the_brute_force_neighbours(&cl, &pts, radius, 29);
     }
 
     #[test]
