@@ -419,7 +419,7 @@ fn measure<const D: usize>(job: &Job) -> Row {
         case: job.label.clone(),
         dimension: D,
         moving,
-        boundary: sim.walls.len(),
+        boundary: sim.boundary_held(),
         mean_neighbours: neighbours,
         threads: job.threads,
         steps,
@@ -427,7 +427,7 @@ fn measure<const D: usize>(job: &Job) -> Row {
         pair_interactions_per_s: 2.0 * neighbours * particle_steps / wall,
         ns_per_particle_step: 1e9 * wall / particle_steps,
         peak_rss_bytes: peak,
-        bytes_per_particle: peak as Real / (moving + sim.walls.len()) as Real,
+        bytes_per_particle: peak as Real / (moving + sim.boundary_held()) as Real,
         wall_s_per_simulated_s: wall / simulated,
         device: "cpu".into(),
         device_bytes_per_particle: None,
@@ -445,7 +445,7 @@ fn measure_on_device<const D: usize>(job: &Job) -> anyhow::Result<Row> {
     disorder(&mut sim, job);
     let neighbours = Integrator::new(&sim).mean_neighbours(&sim);
     let gpu = Gpu::open()?;
-    let mut device = DeviceIntegrator::new(&gpu, &sim).map_err(anyhow::Error::msg)?;
+    let mut device = DeviceIntegrator::new(&gpu, &mut sim).map_err(anyhow::Error::msg)?;
     if let Some(maps) = Report::new(&sim).hazard() {
         device.take_hazard(&gpu, &sim, maps);
     }
@@ -463,14 +463,14 @@ fn measure_on_device<const D: usize>(job: &Job) -> anyhow::Result<Row> {
     }
     let wall = start.elapsed().as_secs_f64();
     let moving = sim.soil.len();
-    let particles = (moving + sim.walls.len()) as Real;
+    let particles = (moving + sim.boundary_held()) as Real;
     let steps = sim.steps - start_steps;
     let peak = peak_rss();
     Ok(Row {
         case: job.label.clone(),
         dimension: D,
         moving,
-        boundary: sim.walls.len(),
+        boundary: sim.boundary_held(),
         mean_neighbours: neighbours,
         threads: 1,
         steps,
@@ -524,7 +524,7 @@ fn reset_peak_rss() {
 }
 
 /// Peak resident set size in bytes (Linux `VmHWM`; 0 where unknown).
-fn peak_rss() -> u64 {
+pub(crate) fn peak_rss() -> u64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
         .and_then(|s| {

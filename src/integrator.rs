@@ -16,7 +16,7 @@
 //! never steps past a stage time or an output time.
 
 use crate::boundary::friction::{BedShare, Contact};
-use crate::boundary::{self, FrictionLaw, WallCondition, WallPressure, contact};
+use crate::boundary::{self, FrictionLaw, WallPressure, Walls, contact};
 use crate::case::{Case, Setup};
 use crate::dissipation::{Dissipation, Viscosity};
 use crate::kernel::Kernel;
@@ -24,7 +24,7 @@ use crate::neighbours::{CellList, NeighbourList, Reference};
 use crate::particles::{Soil, State};
 use crate::physics::Buffers;
 use crate::physics::{ArtificialStress, Model, Neighbourhood, Rate};
-use crate::scene::tank;
+use crate::scene::{Site, tank};
 use crate::simulation::Simulation;
 use crate::space::{Real, Sym3, Vector};
 use crate::terrain::friction_map::FrictionMap;
@@ -134,7 +134,8 @@ pub struct Integrator<const D: usize> {
     params: Parameters<D>,
     /// The soil's neighbour lists, kept over sub-steps and steps.
     list: NeighbourList<D>,
-    /// The walls' cells, of the lists' reach (built once).
+    /// The walls' cells, of the lists' reach (built again when the
+    /// terrain held changes).
     wall_cells: CellList<D>,
     /// The step of the last reordering of the soil.
     reordered: u64,
@@ -162,7 +163,7 @@ impl<const D: usize> Integrator<D> {
             reordered: sim.steps,
             next: sim.soil.state.clone(),
             seen: Vec::new(),
-            friction_walls: sim.walls.condition.contains(&WallCondition::Friction),
+            friction_walls: sim.friction_walls(),
             buffers: Buffers::default(),
             reorder_interval: Some(REORDER_INTERVAL),
         }
@@ -194,15 +195,45 @@ impl<const D: usize> Integrator<D> {
     }
 
     /// Takes up where the integrator of a checkpoint left off (`Resume`):
-    /// its neighbour lists built anew where they were built.
-    pub fn resume(&mut self, sim: &Simulation<D>, state: &Resume<D>) {
+    /// its neighbour lists built anew where they were built, over the
+    /// terrain held there.
+    pub fn resume(&mut self, sim: &mut Simulation<D>, state: &Resume<D>) {
         self.reordered = state.reordered;
         match &state.neighbours {
             Some(reference) if reference.len() == sim.soil.len() => {
+                let reach = sim.list_reach();
+                cover(
+                    &mut self.wall_cells,
+                    sim.site.as_mut(),
+                    &mut sim.walls,
+                    reference,
+                    reach,
+                );
                 self.list.restore(reference, &sim.walls.x, &self.wall_cells)
             }
             _ => self.list.invalidate(),
         }
+    }
+
+    /// Builds the neighbour lists at the soil's state or, with
+    /// `half_step`, at the half step's, unless they hold there
+    /// (`NeighbourList::holds`); a field case's terrain covered first.
+    /// Whether they were built.
+    fn update_lists(&mut self, sim: &mut Simulation<D>, half_step: bool) -> bool {
+        let reach = sim.list_reach();
+        let x = if half_step { &self.next.x } else { &sim.soil.x };
+        if self.list.holds(x) {
+            return false;
+        }
+        cover(
+            &mut self.wall_cells,
+            sim.site.as_mut(),
+            &mut sim.walls,
+            x,
+            reach,
+        );
+        self.list.build(x, &sim.walls.x, &self.wall_cells);
+        true
     }
 
     /// How many times the neighbour lists have been built.
@@ -212,13 +243,13 @@ impl<const D: usize> Integrator<D> {
 
     /// Computes the rates (in `self.buffers`) at the simulation's state or,
     /// with `half_step`, at the half step's (in `self.next`).
-    fn evaluate(&mut self, sim: &Simulation<D>, half_step: bool) {
+    fn evaluate(&mut self, sim: &mut Simulation<D>, half_step: bool) {
+        self.update_lists(sim, half_step);
         let state = if half_step {
             &self.next
         } else {
             &sim.soil.state
         };
-        self.list.update(&state.x, &sim.walls.x, &self.wall_cells);
         let around = Neighbourhood {
             soil: &sim.soil,
             state,
@@ -374,11 +405,7 @@ impl<const D: usize> Integrator<D> {
         let due = self
             .reorder_interval
             .is_some_and(|k| sim.steps >= self.reordered + k);
-        if !due
-            || !self
-                .list
-                .update(&sim.soil.x, &sim.walls.x, &self.wall_cells)
-        {
+        if !due || !self.update_lists(sim, false) {
             return;
         }
         // `self.next` is rewritten from the soil before it is read.
@@ -392,6 +419,21 @@ impl<const D: usize> Integrator<D> {
     pub fn mean_neighbours(&mut self, sim: &Simulation<D>) -> Real {
         self.list
             .mean_neighbours(&sim.soil.x, &sim.walls.x, &self.wall_cells)
+    }
+}
+
+/// A field case: the terrain held within `reach` of the soil at `x`
+/// (`scene::Site::cover`), and the walls' cells built again where it changed.
+fn cover<const D: usize>(
+    wall_cells: &mut CellList<D>,
+    site: Option<&mut Site<D>>,
+    walls: &mut Walls<D>,
+    x: &[Vector<D>],
+    reach: Real,
+) {
+    if site.is_some_and(|site| site.cover(x, reach, walls)) {
+        wall_cells.build(&walls.x);
+        wall_cells.mark_reach();
     }
 }
 

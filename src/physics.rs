@@ -602,10 +602,6 @@ impl<const D: usize> Model<'_, D> {
 }
 
 impl<const D: usize> Buffers<D> {
-    /// What the buffers hold per soil particle.
-    pub const BYTES_PER_PARTICLE: usize =
-        size_of::<Side<D>>() + size_of::<Vector<D>>() + size_of::<Rate<D>>();
-
     /// Every soil particle's rates from the last evaluation, in the soil
     /// cell list's order (`CellList::rank` finds a particle's).
     pub fn rates(&self) -> &[Rate<D>] {

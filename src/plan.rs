@@ -1,14 +1,14 @@
 //! What `talus check` reports: the case's particles, neighbours, time step
-//! and an estimate of the run's steps, wall time and memory, from three
-//! timed steps; nothing is written.
+//! and an estimate of the run's steps and wall time, from a few timed
+//! steps, and the memory a run takes, measured (`run_memory`); nothing is
+//! written into the case's folders.
 
-use crate::boundary::WallCondition;
 use crate::case::Case;
 use crate::integrator::Integrator;
-use crate::physics::Buffers;
+use crate::report::Report;
 use crate::scene::Scene;
 use crate::simulation::{ERODIBLE, Simulation};
-use crate::space::{InDimension, Real, Sym3, Vector, dispatch};
+use crate::space::{InDimension, Real, dispatch};
 use std::fmt;
 use std::time::Instant;
 
@@ -22,6 +22,8 @@ pub struct Plan {
     pub dt: Real,
     pub steps: u64,
     pub estimated_wall_s: Real,
+    /// How many steps the wall time was estimated from.
+    pub timed_steps: usize,
     pub estimated_memory_bytes: usize,
     pub threads: usize,
     /// A field case's release volume: by its thickness on the lattice, and in particles.
@@ -53,31 +55,35 @@ impl Plan {
 fn plan<const D: usize>(case: &Case) -> Result<Plan, String> {
     let mut sim = Simulation::<D>::new(case.clone(), Scene::build(case)?);
     let mut integrator = Integrator::new(&sim);
-    // One step to warm up (thread pool, first allocations), then three timed.
+    let mut report = Report::new(&sim);
+    // One step to warm up (thread pool, first allocations), then at least
+    // three timed, as many as fit in `TIMED_WALL_S` (up to 50: three steps
+    // of a small case read 6 to 10 s for the same 9 s run), each with the
+    // report's maps taken as a run takes them.
     let _ = integrator.step(&mut sim);
+    report.update(&sim);
     let start = Instant::now();
-    for _ in 0..3 {
+    let mut timed = 0;
+    while timed < 3 || (timed < 50 && start.elapsed().as_secs_f64() < TIMED_WALL_S) {
         let _ = integrator.step(&mut sim);
+        report.update(&sim);
+        timed += 1;
     }
-    let per_step = start.elapsed().as_secs_f64() / 3.0;
+    let per_step = start.elapsed().as_secs_f64() / timed as Real;
     let dt = sim.dt;
     let steps = (case.time.end / dt).ceil() as u64;
-    // What a step holds: the soil and the integrator's copy of its state,
-    // the pair loops' buffers, two indices of the cell list per particle.
-    let state = 2 * size_of::<Vector<D>>() + 2 * size_of::<Real>() + size_of::<Sym3>();
-    let soil = state + size_of::<Vector<D>>() + size_of::<Real>() + size_of::<u16>() + 4;
-    let per_soil = soil + state + Buffers::<D>::BYTES_PER_PARTICLE + 8;
-    let per_wall = 2 * size_of::<Vector<D>>() + size_of::<WallCondition>() + 8;
+    let memory = run_memory(&sim, &report);
     Ok(Plan {
         case: case.clone(),
         soil: sim.soil.len(),
-        boundary: sim.walls.len(),
+        boundary: sim.boundary_count(),
         mean_neighbours: integrator.mean_neighbours(&sim),
         h: sim.kernel.h(),
         dt,
         steps,
         estimated_wall_s: per_step * steps as Real,
-        estimated_memory_bytes: per_soil * sim.soil.len() + per_wall * sim.walls.len(),
+        timed_steps: timed,
+        estimated_memory_bytes: memory,
         threads: rayon::current_num_threads(),
         release_volume: sim.site.as_ref().map(|s| {
             (
@@ -92,6 +98,26 @@ fn plan<const D: usize>(case: &Case) -> Result<Plan, String> {
         erodible_spacings: layer_spacings(&sim),
         thin_layer_volume: sim.entrainment.as_ref().map(|e| e.layer_volume()),
     })
+}
+
+/// The wall time `talus check` times steps for, beyond the first three, s.
+const TIMED_WALL_S: Real = 0.3;
+
+/// The most memory a run of `sim` holds, measured in this process: the
+/// scene built, the lists and buffers of the steps, the report's maps
+/// (`Plan::of` has made them), a checkpoint's copy of the soil and the
+/// maps and its bytes, and the maps and pictures the run ends with
+/// (written into a folder of the system's temporary directory, removed).
+fn run_memory<const D: usize>(sim: &Simulation<D>, report: &Report) -> usize {
+    let copy = (sim.soil.clone(), report.clone());
+    let bytes = postcard::to_stdvec(&copy).unwrap_or_default();
+    drop((copy, bytes));
+    let dir = std::env::temp_dir().join(format!("talus-check-{}", std::process::id()));
+    if std::fs::create_dir_all(&dir).is_ok() {
+        let _ = report.finish(sim, &dir, &[]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    crate::bench::peak_rss() as usize
 }
 
 /// How many spacings thick a layer of particles must be to hold on a
@@ -184,9 +210,11 @@ impl fmt::Display for Plan {
         )?;
         write!(
             f,
-            "  estimated wall time {:.0} s on {} threads (from three timed steps), memory about {:.1} MiB",
+            "  estimated wall time {:.0} s on {} threads (from {} timed steps at rest), memory about {:.1} MiB \
+             (measured: the scene, the steps, a checkpoint and the final maps)",
             self.estimated_wall_s,
             self.threads,
+            self.timed_steps,
             self.estimated_memory_bytes as f64 / 1048576.0
         )
     }

@@ -17,8 +17,10 @@ use crate::stages::Stages;
 pub struct Simulation<const D: usize> {
     case: Case,
     pub soil: Soil<D>,
-    /// The boundary particles, in cell order (a soil particle's boundary
-    /// neighbours sit together in memory).
+    /// The boundary particles: a tank's walls in cell order (a soil
+    /// particle's boundary neighbours sit together in memory); the part of
+    /// a field case's terrain held near the flow, by tiles
+    /// (`scene::layer::TerrainParticles`).
     pub walls: Walls<D>,
     /// The stages and the material they have made current.
     pub stages: Stages,
@@ -80,7 +82,11 @@ impl<const D: usize> Simulation<D> {
         let mut cells = sim.cell_list();
         cells.build(&scene.walls.x);
         sim.walls = scene.walls.permuted(cells.order());
-        if sim.walls.condition.contains(&WallCondition::Friction) {
+        let reach = sim.list_reach();
+        if let Some(site) = &mut sim.site {
+            site.cover(&sim.soil.x, reach, &mut sim.walls);
+        }
+        if sim.friction_walls() {
             let auto = sim.default_load_time();
             sim.case.boundary.load_time.get_or_insert(auto);
         }
@@ -169,17 +175,65 @@ impl<const D: usize> Simulation<D> {
         }
     }
 
+    /// Whether a wall or the terrain has the friction condition.
+    pub fn friction_walls(&self) -> bool {
+        let friction = WallCondition::Friction;
+        self.walls.condition.contains(&friction)
+            || self
+                .site
+                .as_ref()
+                .is_some_and(|s| s.terrain.condition() == friction)
+    }
+
+    /// How many boundary particles the case has: its walls, or its whole
+    /// terrain (of which `walls` holds the part near the flow).
+    pub fn boundary_count(&self) -> usize {
+        match &self.site {
+            Some(site) => site.terrain.count(),
+            None => self.walls.len(),
+        }
+    }
+
+    /// The most boundary particles held at once: the walls, or the most of
+    /// the terrain held near the flow.
+    pub fn boundary_held(&self) -> usize {
+        match &self.site {
+            Some(site) => site.terrain.peak,
+            None => self.walls.len(),
+        }
+    }
+
+    /// The positions of the case's boundary particles: its walls, or its
+    /// whole terrain (made as they are read).
+    pub fn boundary(&self) -> Box<dyn Iterator<Item = Vector<D>> + '_> {
+        match &self.site {
+            Some(site) => Box::new(site.terrain.all(&site.bed)),
+            None => Box::new(self.walls.x.iter().copied()),
+        }
+    }
+
+    /// What the neighbour lists hold: the support plus their skin.
+    pub fn list_reach(&self) -> Real {
+        let support = self.kernel.support();
+        support + NeighbourList::<D>::skin(support, self.case.period())
+    }
+
     /// The soil's neighbour lists, not yet built, with the skin
     /// `NeighbourList::skin` allows, and the cell list of the wall
     /// particles at `walls` they are built from (built, as walls do not
-    /// move).
+    /// move). The terrain's cells keep the box's axes (`CellList::in_box_axes`):
+    /// which of its particles are held changes with the flow, and the
+    /// order a soil particle meets them in must not.
     pub fn neighbour_lists(&self, walls: &[Vector<D>]) -> (NeighbourList<D>, CellList<D>) {
         let support = self.kernel.support();
-        let skin = NeighbourList::<D>::skin(support, self.case.period());
-        let mut wall_cells = self.cell_list_reaching(support + skin);
+        let reach = self.list_reach();
+        let mut wall_cells = self.cell_list_reaching(reach);
+        if self.site.is_some() {
+            wall_cells = wall_cells.in_box_axes();
+        }
         wall_cells.build(walls);
         wall_cells.mark_reach();
-        let list = NeighbourList::new(self.cell_list_reaching(support + skin), support, skin);
+        let list = NeighbourList::new(self.cell_list_reaching(reach), support, reach - support);
         (list, wall_cells)
     }
 

@@ -520,5 +520,60 @@ fn quick_bench_writes_its_rows() {
         .iter()
         .find(|r| r["case"] == "yigong field 64 m")
         .unwrap();
-    assert!(field["boundary"].as_u64().unwrap() > 10 * field["moving"].as_u64().unwrap());
+    // The terrain held near the flow: some, not the whole (ten times the soil).
+    let held = field["boundary"].as_u64().unwrap();
+    assert!(
+        held > 0 && held < 10 * field["moving"].as_u64().unwrap(),
+        "{held}"
+    );
+}
+
+/// `talus check` measures the memory a run takes: within 25 % of the peak
+/// resident memory the run of the case reports (`summary.json`), on a
+/// tank (Bui et al. 2008 at dx 5 mm, briefly) and on a field case (the
+/// Frank Slide at dx 40 m, to rest). A flow that spreads far grows its
+/// cell lists and the terrain held beyond what the first steps show (Mt
+/// St Helens at dx 2 m: 17.4 MiB checked, 51.6 MiB taken, docs/field.md).
+#[test]
+fn check_estimates_the_memory_a_run_takes() {
+    let dir = tempfile::tempdir().unwrap();
+    for (case, sets) in [
+        (
+            "cases/bui2008.toml",
+            ["resolution.dx=0.005", "time.end=0.05"],
+        ),
+        (
+            "cases/frank_slide.toml",
+            ["resolution.dx=40", "output.animation=false"],
+        ),
+    ] {
+        let mut args = vec![case];
+        for s in &sets {
+            args.extend(["--set", s]);
+        }
+        let check = talus(&[&["check"][..], &args].concat());
+        let text = String::from_utf8_lossy(&check.stdout).into_owned()
+            + &String::from_utf8_lossy(&check.stderr);
+        let estimate: f64 = text
+            .split("memory about ")
+            .nth(1)
+            .and_then(|rest| rest.split(' ').next()?.parse().ok())
+            .unwrap_or_else(|| panic!("{case}: no memory in {text}"));
+        let out = dir.path().join(case.replace('/', "_"));
+        let out = out.to_str().unwrap();
+        let run = talus(&[&["run"][..], &args, &["--out", out, "--quiet"]].concat());
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(format!("{out}/summary.json")).unwrap())
+                .unwrap();
+        let peak = summary["peak_resident_bytes"].as_f64().unwrap() / 1048576.0;
+        assert!(
+            (estimate / peak - 1.0).abs() <= 0.25,
+            "{case}: check says {estimate} MiB, the run took {peak:.1} MiB"
+        );
+    }
 }

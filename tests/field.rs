@@ -401,7 +401,9 @@ fn release_on_a_profile_fills_from_the_bed_up() {
     for x in &scene.soil.x {
         assert!(x[1] >= ground(x[0]) && x[1] < ground(x[0]) + 3.0, "{x:?}");
     }
-    for x in &scene.walls.x {
+    let terrain: Vec<_> = site.terrain.all(&site.bed).collect();
+    assert_eq!(terrain.len(), site.terrain.count());
+    for x in &terrain {
         assert!(x[1] < ground(x[0]), "{x:?}");
     }
     // The lowest soil particle of each column is within a spacing of the
@@ -417,7 +419,7 @@ fn release_on_a_profile_fills_from_the_bed_up() {
         let lowest = column(&scene.soil.x)
             .into_iter()
             .fold(f64::INFINITY, f64::min);
-        let highest = column(&scene.walls.x)
+        let highest = column(&terrain)
             .into_iter()
             .fold(f64::NEG_INFINITY, f64::max);
         assert!(
@@ -779,5 +781,80 @@ fn bad_release_and_terrain_keys_are_clear_errors() {
         &yigong,
         &["terrain.profile=[[0.0, 10.0], [5.0, 8.0], [4.0, 7.0]]"],
         &["terrain.profile", "increasing"],
+    );
+}
+
+/// Runs `steps` steps of `case` with the soil started at `kick` along x,
+/// once with the terrain held near the flow and once with the whole
+/// terrain held: the two runs' soil, bit for bit, the most terrain
+/// particles the first held and the terrain's count.
+fn held_and_whole<const D: usize>(
+    case: &talus::case::Case,
+    kick: f64,
+    steps: usize,
+) -> ([Simulation<D>; 2], usize) {
+    let runs = [0.0, f64::INFINITY].map(|band| {
+        let mut sim = common::simulation::<D>(case.clone());
+        sim.site.as_mut().unwrap().terrain.band = band;
+        for v in sim.soil.v.iter_mut() {
+            v[0] = kick;
+        }
+        let mut integrator = Integrator::new(&sim);
+        let first = sim.walls.x.clone();
+        for _ in 0..steps {
+            integrator.step(&mut sim).expect("no divergence");
+        }
+        if band == 0.0 {
+            assert_ne!(first, sim.walls.x, "the terrain held did not change");
+        }
+        sim
+    });
+    let whole = runs[1].boundary_count();
+    assert_eq!(runs[1].walls.len(), whole, "the whole terrain held");
+    (runs, whole)
+}
+
+/// Every number of the soil's state, as bits.
+fn bits<const D: usize>(sim: &Simulation<D>) -> Vec<u64> {
+    let s = &sim.soil.state;
+    let vectors = s.x.iter().chain(&s.v).flat_map(|x| x.iter().copied());
+    let stress = s.sigma.iter().flat_map(|t| t.0);
+    vectors
+        .chain(stress)
+        .chain(s.rho.iter().copied())
+        .map(f64::to_bits)
+        .collect()
+}
+
+/// The terrain's particles held only near the flow (`TerrainParticles`:
+/// made as the flow comes, let go once it has gone) give the run of the
+/// whole terrain to the bit: a layer thrown along a 2D profile at 20 m/s
+/// past several tiles, and the Frank Slide's release slid at 30 m/s over
+/// its DEM; a third of the terrain held at most.
+#[test]
+fn the_terrain_held_near_the_flow_gives_the_run_of_the_whole_terrain() {
+    let elastic = "material.cohesion=1e9";
+    let profile = common::case(
+        common::FIELD_2D,
+        &[elastic, "boundary.condition=\"free_slip\""],
+    );
+    let ([held, all], whole) = held_and_whole::<2>(&profile, 20.0, 150);
+    let front = held.soil.x.iter().map(|x| x[0]).fold(0.0, f64::max);
+    assert!(front > 16.0, "the layer's front reached {front} m only");
+    assert!(bits(&held) == bits(&all), "2D: the runs differ");
+    assert!(
+        held.boundary_held() * 3 < whole,
+        "2D: {} of {whole} held",
+        held.boundary_held()
+    );
+    let overrides = ["resolution.dx=40".to_string(), elastic.to_string()];
+    let frank = talus::case::Case::load(&root().join("cases/frank_slide.toml"), &overrides)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let ([held, all], whole) = held_and_whole::<3>(&frank, 30.0, 400);
+    assert!(bits(&held) == bits(&all), "3D: the runs differ");
+    assert!(
+        held.boundary_held() * 3 < whole,
+        "3D: {} of {whole} held",
+        held.boundary_held()
     );
 }

@@ -358,7 +358,7 @@ fn parity_from<const D: usize>(
     let case = start().case().clone();
     let (mut cpu, mut device) = (start(), start());
     let mut integrator = Integrator::new(&cpu);
-    let mut on_device = DeviceIntegrator::new(gpu, &device).unwrap();
+    let mut on_device = DeviceIntegrator::new(gpu, &mut device).unwrap();
     for _ in 0..steps {
         integrator.step(&mut cpu).unwrap();
         on_device
@@ -726,6 +726,53 @@ fn soil_leaves_the_terrain_alike_on_both_devices() {
     }
 }
 
+/// A layer thrown at 20 m/s along a profile, past the terrain the device
+/// held at its start: the device holds the terrain again where the flow
+/// goes (`DeviceIntegrator::cover`), and 200 steps end as the CPU's (a
+/// device that kept its first terrain leaves the layer on none: the
+/// friction then acts on the contact alone).
+#[test]
+fn the_device_holds_the_terrain_where_the_flow_goes() {
+    let gpu = gpu();
+    let case = common::case(
+        common::FIELD_2D,
+        &[
+            "material.cohesion=1e9",
+            "time.end=5.0",
+            "boundary.condition=\"friction\"",
+            "boundary.friction={ law = \"coulomb\", mu = 0.1 }",
+        ],
+    );
+    let start = || {
+        let mut sim = common::simulation::<2>(case.clone());
+        for v in &mut sim.soil.state.v {
+            v[0] = 20.0;
+        }
+        sim
+    };
+    let (mut cpu, mut device) = (start(), start());
+    let mut integrator = Integrator::new(&cpu);
+    let mut on_device = DeviceIntegrator::new(&gpu, &mut device).unwrap();
+    let held = device.walls.x.clone();
+    let edge = held.iter().map(|x| x[0]).fold(0.0, Real::max);
+    for _ in 0..200 {
+        integrator.step(&mut cpu).unwrap();
+        on_device
+            .step_until(&gpu, &mut device, case.time.end)
+            .unwrap();
+    }
+    on_device.download(&gpu, &mut device);
+    let front = device.soil.x.iter().map(|x| x[0]).fold(0.0, Real::max);
+    assert!(
+        front > edge,
+        "the front at {front} m, the terrain first held up to {edge} m"
+    );
+    assert_ne!(held, device.walls.x, "the device's terrain did not change");
+    for (name, worst) in differences(&cpu, &device) {
+        assert!(worst <= 1e-9, "200 steps: {name} differs by {worst:.2e}");
+    }
+}
+
 /// Asserts that the hazard maps the device takes over `steps` steps of
 /// `case` (started sliding at `kick`) are those the host takes of the same
 /// states (`Report::update` on the soil brought back every step): each map
@@ -744,7 +791,7 @@ fn check_hazard<const D: usize>(
     }
     let mut host = Report::new(&sim);
     host.update(&sim);
-    let mut device = DeviceIntegrator::new(gpu, &sim).unwrap();
+    let mut device = DeviceIntegrator::new(gpu, &mut sim).unwrap();
     device.take_hazard(gpu, &sim, host.hazard().unwrap());
     for _ in 0..steps {
         device.step_until(gpu, &mut sim, case.time.end).unwrap();
@@ -820,7 +867,7 @@ fn a_checkpoint_written_on_one_device_resumes_on_the_other() {
     }
     // 30 on the device, then 30 on the CPU from its checkpoint.
     let mut sim = start();
-    let mut device = DeviceIntegrator::new(&gpu, &sim).unwrap();
+    let mut device = DeviceIntegrator::new(&gpu, &mut sim).unwrap();
     for _ in 0..30 {
         device.step_until(&gpu, &mut sim, end).unwrap();
     }
@@ -843,7 +890,7 @@ fn a_checkpoint_written_on_one_device_resumes_on_the_other() {
         integrator.step(&mut sim).unwrap();
     }
     let mut resumed = common::through_checkpoint(&sim);
-    let mut device = DeviceIntegrator::new(&gpu, &resumed).unwrap();
+    let mut device = DeviceIntegrator::new(&gpu, &mut resumed).unwrap();
     for _ in 0..30 {
         device.step_until(&gpu, &mut resumed, end).unwrap();
     }
@@ -944,7 +991,7 @@ fn a_run_on_the_device_repeats_bit_for_bit() {
     let case = bui_with(&[], &[]);
     let run = || {
         let mut sim = Simulation::<2>::new(case.clone(), Scene::build(&case).unwrap());
-        let mut device = DeviceIntegrator::new(&gpu, &sim).unwrap();
+        let mut device = DeviceIntegrator::new(&gpu, &mut sim).unwrap();
         for _ in 0..150 {
             device.step_until(&gpu, &mut sim, case.time.end).unwrap();
         }
@@ -1157,7 +1204,7 @@ fn check_growing<const D: usize>(gpu: &Gpu, case: &Case, kick: Real, what: &str)
     let (mut cpu, mut device) = (start(), start());
     let released = cpu.soil.len();
     let mut integrator = Integrator::new(&cpu);
-    let mut on_device = DeviceIntegrator::new(gpu, &device).unwrap();
+    let mut on_device = DeviceIntegrator::new(gpu, &mut device).unwrap();
     for _ in 0..100 {
         integrator.step(&mut cpu).unwrap();
         on_device

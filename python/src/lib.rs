@@ -552,7 +552,7 @@ impl PySimulation {
     #[getter]
     fn boundary_positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<Real>> {
         each!(&self.inner, s => {
-            let x = &s.sim.walls.x;
+            let x: Vec<_> = s.sim.boundary().collect();
             let a = PyArray2::zeros(py, [x.len(), D], false);
             // Safety: a new array no one else holds.
             let slice = unsafe { a.as_slice_mut().expect("contiguous") };

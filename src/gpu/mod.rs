@@ -382,8 +382,8 @@ pub fn check(case: &Case) -> anyhow::Result<String> {
         type Output = anyhow::Result<()>;
         fn call<const D: usize>(self) -> Self::Output {
             let scene = Scene::build(self.0).map_err(anyhow::Error::msg)?;
-            let sim = Simulation::<D>::new(self.0.clone(), scene);
-            step::DeviceIntegrator::new(self.1, &sim).map_err(anyhow::Error::msg)?;
+            let mut sim = Simulation::<D>::new(self.0.clone(), scene);
+            step::DeviceIntegrator::new(self.1, &mut sim).map_err(anyhow::Error::msg)?;
             Ok(())
         }
     }

@@ -107,13 +107,44 @@ const fn stride(d: usize) -> usize {
     2 + d * d + d
 }
 
-/// The wall particles on the device and their cell list (built once: the
-/// walls do not move).
+/// The wall particles on the device and their cell list (built once the
+/// walls are uploaded: they do not move).
 struct DeviceWalls<const D: usize> {
     cells: DeviceCells<D>,
     x: wgpu::Buffer,
     normal: wgpu::Buffer,
     condition: wgpu::Buffer,
+}
+
+impl<const D: usize> DeviceWalls<D> {
+    /// `walls` on the device, bucketed by a cell list over `bounds` of
+    /// `support` (periodic along x over `period`); an error names what the
+    /// device cannot hold.
+    fn upload(
+        gpu: &Gpu,
+        walls: &Walls<D>,
+        bounds: (Vector<D>, Vector<D>),
+        (support, period): (Real, Option<Real>),
+    ) -> Result<Self, String> {
+        let condition: Vec<u32> = walls
+            .condition
+            .iter()
+            .map(|c| match c {
+                WallCondition::NoSlip => 0,
+                WallCondition::FreeSlip => 1,
+                WallCondition::Friction => 2,
+            })
+            .collect();
+        let x = gpu.buffer("wall x", &flat(&walls.x));
+        let cells = DeviceCells::new(gpu, bounds, (support, period), walls.len())?;
+        cells.build(gpu, &x);
+        Ok(Self {
+            cells,
+            x,
+            normal: gpu.buffer("wall normal", &flat(&walls.normal)),
+            condition: gpu.buffer("wall condition", &condition),
+        })
+    }
 }
 
 /// The soil's state on the device (`particles::State`), a buffer per
@@ -197,6 +228,8 @@ pub struct DeviceRates<const D: usize> {
     passes: Passes,
     pub cells: DeviceCells<D>,
     walls: DeviceWalls<D>,
+    /// The box, support and period of the cell lists.
+    grid: ((Vector<D>, Vector<D>), (Real, Option<Real>)),
     /// Whether the friction walls' contacts are wanted.
     friction: bool,
     constants: wgpu::Buffer,
@@ -230,28 +263,12 @@ impl<const D: usize> DeviceRates<D> {
         let pairs = MaterialPairs::of::<D>(model);
         let src = source::<D>(include_str!("shaders/rates.wgsl"));
         let support = model.kernel.support();
-        let condition: Vec<u32> = walls
-            .condition
-            .iter()
-            .map(|c| match c {
-                WallCondition::NoSlip => 0,
-                WallCondition::FreeSlip => 1,
-                WallCondition::Friction => 2,
-            })
-            .collect();
-        let walls_x = gpu.buffer("wall x", &flat(&walls.x));
-        let wall_cells = DeviceCells::new(gpu, bounds, (support, period), walls.len())?;
-        wall_cells.build(gpu, &walls_x);
         let constants = Constants::of(model, &pairs, walls, friction);
         Ok(Self {
             passes: gpu.passes(&src, &PASSES, 25),
             cells: DeviceCells::new(gpu, bounds, (support, period), n)?,
-            walls: DeviceWalls {
-                cells: wall_cells,
-                x: walls_x,
-                normal: gpu.buffer("wall normal", &flat(&walls.normal)),
-                condition: gpu.buffer("wall condition", &condition),
-            },
+            walls: DeviceWalls::upload(gpu, walls, bounds, (support, period))?,
+            grid: (bounds, (support, period)),
             friction,
             constants: gpu.buffer("constants", &[constants]),
             pairs: gpu.buffer("pairs", &pair_table(&pairs)),
@@ -265,6 +282,14 @@ impl<const D: usize> DeviceRates<D> {
             mu_i: constants.mu_i == 1,
             n,
         })
+    }
+
+    /// The wall particles `walls` in place of those uploaded (the terrain
+    /// held has changed); an error names what the device cannot hold.
+    pub(crate) fn set_walls(&mut self, gpu: &Gpu, walls: &Walls<D>) -> Result<(), String> {
+        let (bounds, search) = self.grid;
+        self.walls = DeviceWalls::upload(gpu, walls, bounds, search)?;
+        Ok(())
     }
 
     /// The materials' pair constants again (a stage has changed a material).

@@ -21,7 +21,7 @@ use crate::integrator::{self, Diverged, Integrator, Parameters};
 use crate::material::{DpFit, DruckerPrager};
 use crate::report::hazard::HazardMaps;
 use crate::simulation::Simulation;
-use crate::space::Real;
+use crate::space::{Real, Vector};
 
 /// The step's constants as the shader reads them (`Step` of
 /// `shaders/step.wgsl`).
@@ -59,6 +59,16 @@ struct Constants {
     period: f64,
     lo: [f64; 3],
     hi: [f64; 3],
+}
+
+/// The steps between the device's covers of the terrain (`BAND`), so that
+/// no particle moves `band` in between: a step moves one at most
+/// `|v| dt + |a| dt^2 / 2 <= (cfl + cf^2 / 2) h` by the time step's speed and
+/// force limits (`Integrator::stable_dt`), taken twice for the half step's
+/// acceleration and the terrain contact's put-back.
+fn cover_every<const D: usize>(params: &Parameters<D>, h: Real, band: Real) -> u64 {
+    let step = 2.0 * (params.cfl + 0.5 * params.force_factor.powi(2)) * h;
+    ((band / step).floor() as u64).max(1)
 }
 
 /// A basal law as the shader reads it: its code and parameters
@@ -167,7 +177,17 @@ pub struct DeviceIntegrator<const D: usize> {
     /// whether its blocks may owe particles for the next step to make.
     entrainment: Option<DeviceEntrainment>,
     owes: bool,
+    /// A field case: steps between covers of the terrain (`cover`), and
+    /// steps since the last.
+    cover_every: u64,
+    since_cover: u64,
 }
+
+/// How far ahead of the soil the device holds the terrain, in supports:
+/// the terrain is covered again from the soil's positions every few steps
+/// (`cover_every`), not at each step, so that the positions come back to
+/// the host rarely.
+const BAND: Real = 2.0;
 
 /// The entry points of `shaders/step.wgsl`, in the order of `Pass`.
 const PASSES: [&str; 10] = [
@@ -201,13 +221,15 @@ impl<const D: usize> DeviceIntegrator<D> {
     /// The device's integrator of `sim`, its soil uploaded; an error where
     /// the device cannot hold the case's cell list (`too_big`) or one of
     /// its buffers (`Gpu::fault`).
-    pub fn new(gpu: &Gpu, sim: &Simulation<D>) -> Result<Self, String> {
+    pub fn new(gpu: &Gpu, sim: &mut Simulation<D>) -> Result<Self, String> {
         let params = Parameters::<D>::of(sim.case());
+        let reach = (1.0 + BAND) * sim.kernel.support();
+        if let Some(site) = &mut sim.site {
+            site.cover(&sim.soil.state.x, reach, &mut sim.walls);
+        }
+        let sim = &*sim;
         let model = Integrator::model(&params, sim);
-        let friction_walls = sim
-            .walls
-            .condition
-            .contains(&crate::boundary::WallCondition::Friction);
+        let friction_walls = sim.friction_walls();
         let n = sim.soil.len();
         let rates = DeviceRates::new(
             gpu,
@@ -279,6 +301,7 @@ impl<const D: usize> DeviceIntegrator<D> {
             loads_started: !friction_walls || sim.soil.load.len() == n,
             friction_walls,
             stages_applied: sim.stages.applied(),
+            cover_every: cover_every(&params, h, BAND * sim.kernel.support()),
             params,
             hazard: None,
             entrainment: sim
@@ -286,6 +309,7 @@ impl<const D: usize> DeviceIntegrator<D> {
                 .as_ref()
                 .map(|layer| DeviceEntrainment::new(gpu, sim, layer)),
             owes: sim.entrainment.is_some(),
+            since_cover: 0,
         };
         gpu.fault()?;
         Ok(integrator)
@@ -439,6 +463,7 @@ impl<const D: usize> DeviceIntegrator<D> {
             // The device's pass skipped the step; the host has its soil.
             hazard.host_update(gpu, sim);
         }
+        self.cover(gpu, sim).map_err(Diverged)?;
         if let Some(layer) = &self.entrainment {
             if left {
                 // So did the layer's: the host erodes, the device takes it.
@@ -449,6 +474,30 @@ impl<const D: usize> DeviceIntegrator<D> {
             } else {
                 self.owes = layer.owes(gpu);
             }
+        }
+        Ok(())
+    }
+
+    /// A field case, every `cover_every` steps: the terrain held within
+    /// `BAND` supports beyond the support of the soil's positions
+    /// (`scene::Site::cover`), uploaded where it has changed.
+    fn cover(&mut self, gpu: &Gpu, sim: &mut Simulation<D>) -> Result<(), String> {
+        self.since_cover += 1;
+        let Some(site) = &mut sim.site else {
+            return Ok(());
+        };
+        if self.since_cover < self.cover_every {
+            return Ok(());
+        }
+        self.since_cover = 0;
+        let x: Vec<Vector<D>> = gpu
+            .read::<f64>(&self.a.x, self.n * D)
+            .chunks_exact(D)
+            .map(Vector::<D>::from_column_slice)
+            .collect();
+        let reach = (1.0 + BAND) * sim.kernel.support();
+        if site.cover(&x, reach, &mut sim.walls) {
+            self.rates.set_walls(gpu, &sim.walls)?;
         }
         Ok(())
     }

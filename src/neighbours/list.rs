@@ -176,7 +176,9 @@ impl<const D: usize> NeighbourList<D> {
         self.valid.then_some(&self.reference)
     }
 
-    fn build(&mut self, x: &[Vector<D>], walls: &[Vector<D>], wall_cells: &CellList<D>) {
+    /// Builds the lists at `x` (the wall particles at `walls` bucketed by
+    /// `wall_cells`).
+    pub fn build(&mut self, x: &[Vector<D>], walls: &[Vector<D>], wall_cells: &CellList<D>) {
         self.cells.build(x);
         self.reference.clear();
         self.reference.extend_from_slice(x);

@@ -41,6 +41,8 @@ pub struct CellList<const D: usize> {
     inv_cell: Vector<D>,
     /// Whether axis 0 wraps around.
     periodic_x: bool,
+    /// Whether the cells keep the box's axes (`in_box_axes`).
+    box_axes: bool,
     /// The axis of the box each axis of the cells is (`build`): the last,
     /// whose layers make the strips of the pair pass (`pairs`), the longest
     /// the particles occupy, the others in the box's order; the box's own
@@ -77,6 +79,7 @@ impl<const D: usize> CellList<D> {
             origin: lo,
             inv_cell: Vector::<D>::repeat(1.0 / cell_size),
             periodic_x: false,
+            box_axes: false,
             axes: std::array::from_fn(|a| a),
             dims,
             first: [0; D],
@@ -99,6 +102,15 @@ impl<const D: usize> CellList<D> {
         self.dims[0] = n;
         self.inv_cell[0] = n as Real / length;
         self.periodic_x = true;
+        self
+    }
+
+    /// The grid with its cells in the box's axes whatever the particles
+    /// occupy (`build` otherwise puts the occupied block's longest axis
+    /// last): the order `for_each_image` visits candidates in then depends
+    /// on where they are, not on which others there are.
+    pub fn in_box_axes(mut self) -> Self {
+        self.box_axes = true;
         self
     }
 
@@ -164,7 +176,7 @@ impl<const D: usize> CellList<D> {
         if n == 0 {
             lo = [0; D];
         }
-        if !self.periodic_x && n > 0 {
+        if !self.periodic_x && !self.box_axes && n > 0 {
             // On a tie the last axis: the box's own order.
             let longest = (0..D).max_by_key(|&a| hi[a] - lo[a]).expect("D > 0");
             let mut axes = (0..D).filter(|&a| a != longest).chain([longest]);

@@ -8,7 +8,6 @@ pub mod csv;
 pub mod plot;
 pub mod vtk;
 
-use crate::boundary::Walls;
 use crate::particles::Soil;
 use crate::space::{Real, Tensor3, Vector};
 
@@ -63,13 +62,14 @@ pub struct Row {
     pub soil: bool,
 }
 
-/// Soil particles then boundary particles (at rest, reference density, no stress).
+/// Soil particles then the boundary particles at `boundary` (at rest,
+/// reference density, no stress).
 pub fn rows<'a, const D: usize>(
     soil: &'a Soil<D>,
-    walls: &'a Walls<D>,
+    boundary: impl Iterator<Item = Vector<D>> + 'a,
     wall_density: Real,
 ) -> impl Iterator<Item = Row> + 'a {
-    soil_rows(soil).chain(boundary_rows(walls, wall_density))
+    soil_rows(soil).chain(boundary_rows(boundary, wall_density))
 }
 
 /// The soil particles, in the order of their ids.
@@ -89,13 +89,14 @@ pub fn soil_rows<const D: usize>(soil: &Soil<D>) -> impl Iterator<Item = Row> + 
         })
 }
 
-/// The boundary particles: at rest, at `wall_density`, without stress.
+/// The boundary particles at `boundary`: at rest, at `wall_density`,
+/// without stress.
 pub fn boundary_rows<const D: usize>(
-    walls: &Walls<D>,
+    boundary: impl Iterator<Item = Vector<D>>,
     wall_density: Real,
-) -> impl Iterator<Item = Row> + '_ {
-    walls.x.iter().map(move |x| Row {
-        x: xyz(x),
+) -> impl Iterator<Item = Row> {
+    boundary.map(move |x| Row {
+        x: xyz(&x),
         v: [0.0; 3],
         rho: wall_density,
         p: 0.0,

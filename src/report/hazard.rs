@@ -411,7 +411,7 @@ impl FieldResults {
             unmade_volume_m3: None,
             release_volume_by_thickness_m3: map.release_volume,
             rest_speed_m_s: rest_speed,
-            time_to_rest_s: rest_from.map(|k| mean_speeds[k].0),
+            time_to_rest_s: rest_from.and_then(|k| mean_speeds.get(k)).map(|s| s.0),
             source_top: map.source_top,
             toe,
             gauges: output

@@ -19,6 +19,7 @@ use base64::Engine;
 use minijinja::Environment;
 use serde::Serialize;
 use serde_json::Value;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// The page's name in a run or sweep folder.
@@ -149,18 +150,63 @@ struct Figure {
     src: String,
 }
 
-/// The file at `path` as a data URI, None where it is not there.
+/// The file at `path` as a data URI, None where it is not there. The
+/// URI's data is a mark (`EMBED`, the path's bytes in hex, `EMBED`) that
+/// `write` streams the file's base64 in place of, so that the page never
+/// holds its images in memory (a run's 16 MB animation took the page's
+/// writing to 101 MB resident, its copies as bytes, base64 and page).
 fn embed(path: &Path) -> anyhow::Result<Option<String>> {
     if !path.is_file() {
         return Ok(None);
     }
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
     let mime = match path.extension().and_then(|e| e.to_str()) {
         Some("gif") => "image/gif",
         _ => "image/png",
     };
-    let data = base64::engine::general_purpose::STANDARD.encode(bytes);
+    let data = match path.to_str() {
+        Some(name) => {
+            let hex: String = name.bytes().map(|b| format!("{b:02x}")).collect();
+            format!("{EMBED}{hex}{EMBED}")
+        }
+        None => {
+            let bytes =
+                std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+            base64::engine::general_purpose::STANDARD.encode(bytes)
+        }
+    };
     Ok(Some(format!("data:{mime};base64,{data}")))
+}
+
+/// The mark around an embedded file's name in a rendered page (`embed`).
+const EMBED: &str = "@@talus-embed@@";
+
+/// Writes the rendered page `html` with each embedded file's base64 in
+/// place of its mark (`embed`), the file read as it is written.
+fn write_embedding(w: &mut dyn Write, html: &str) -> std::io::Result<()> {
+    let mut rest = html;
+    while let Some(start) = rest.find(EMBED) {
+        let after = &rest[start + EMBED.len()..];
+        let Some(end) = after.find(EMBED) else {
+            break;
+        };
+        let name = (0..end)
+            .step_by(2)
+            .map(|k| u8::from_str_radix(after.get(k..k + 2)?, 16).ok())
+            .collect::<Option<Vec<u8>>>()
+            .and_then(|bytes| String::from_utf8(bytes).ok());
+        let Some(name) = name else {
+            break;
+        };
+        w.write_all(&rest.as_bytes()[..start])?;
+        let mut file = std::fs::File::open(&name)
+            .map_err(|e| std::io::Error::new(e.kind(), format!("cannot read {name}: {e}")))?;
+        let mut encoder =
+            base64::write::EncoderWriter::new(&mut *w, &base64::engine::general_purpose::STANDARD);
+        std::io::copy(&mut file, &mut encoder)?;
+        encoder.finish()?;
+        rest = &after[end + EMBED.len()..];
+    }
+    w.write_all(rest.as_bytes())
 }
 
 fn figure(dir: &Path, file: &str, caption: &str) -> anyhow::Result<Option<Figure>> {
@@ -218,7 +264,7 @@ pub fn write(dir: &Path) -> anyhow::Result<PathBuf> {
         run_page(dir)?
     };
     let path = dir.join(FILE);
-    crate::files::atomic_write(&path, |w| w.write_all(html.as_bytes()))?;
+    crate::files::atomic_write(&path, |w| write_embedding(w, &html))?;
     Ok(path)
 }
 

@@ -59,7 +59,7 @@ impl<const D: usize> Stepper<D> {
     /// The stepper of `sim` on `device`; an error (before anything is
     /// written) where there is no adapter or the device lacks what the
     /// case needs.
-    fn new(sim: &Simulation<D>, device: Device) -> anyhow::Result<Self> {
+    fn new(sim: &mut Simulation<D>, device: Device) -> anyhow::Result<Self> {
         Ok(match device {
             Device::Cpu => Stepper::Cpu(Box::new(Integrator::new(sim))),
             Device::Gpu => {
@@ -116,7 +116,7 @@ impl<const D: usize> Stepper<D> {
     }
 
     /// Takes up the state a checkpoint kept (`resume_state`).
-    fn resume(&mut self, sim: &Simulation<D>, state: Option<&integrator::Resume<D>>) {
+    fn resume(&mut self, sim: &mut Simulation<D>, state: Option<&integrator::Resume<D>>) {
         if let (Stepper::Cpu(integrator), Some(state)) = (self, state) {
             integrator.resume(sim, state);
         }
@@ -179,8 +179,8 @@ impl<'a, const D: usize> Runner<'a, D> {
         // leaves an earlier run's folder as it was.
         let next_output = case.time.output_interval;
         let scene = Scene::build(&case).map_err(anyhow::Error::msg)?;
-        let sim = Simulation::new(case, scene);
-        let stepper = Stepper::new(&sim, opts.device)?;
+        let mut sim = Simulation::new(case, scene);
+        let stepper = Stepper::new(&mut sim, opts.device)?;
         std::fs::create_dir_all(opts.out.join("frames"))
             .with_context(|| format!("cannot create {}", opts.out.display()))?;
         Ok(Self {
@@ -200,9 +200,9 @@ impl<'a, const D: usize> Runner<'a, D> {
         let file = opts.out.join(checkpoint::FILE);
         c.case
             .revalidate(&format!("{} (its case)", file.display()))?;
-        let sim = c.simulation().map_err(anyhow::Error::msg)?;
-        let mut stepper = Stepper::new(&sim, opts.device)?;
-        stepper.resume(&sim, c.integrator.as_ref());
+        let mut sim = c.simulation().map_err(anyhow::Error::msg)?;
+        let mut stepper = Stepper::new(&mut sim, opts.device)?;
+        stepper.resume(&mut sim, c.integrator.as_ref());
         Ok(Self {
             _lock: lock_folder(&opts.out).map_err(anyhow::Error::msg)?,
             stepper,
@@ -410,7 +410,7 @@ impl<'a, const D: usize> Runner<'a, D> {
     /// at dx 20 m when every frame held it).
     fn write_boundary(&self, vtu: bool, csv: bool) -> anyhow::Result<()> {
         let sim = &self.sim;
-        let boundary = || boundary_rows(&sim.walls, sim.case().material.density);
+        let boundary = || boundary_rows(sim.boundary(), sim.case().material.density);
         let path = self.path("frames").join(frames::BOUNDARY);
         if vtu {
             vtk::write_vtu(&path.with_extension("vtu"), boundary)?;
@@ -430,7 +430,7 @@ impl<'a, const D: usize> Runner<'a, D> {
         let sim = &self.sim;
         let outputs = write_particles(
             &self.path("final.csv"),
-            rows(&sim.soil, &sim.walls, sim.case().material.density),
+            rows(&sim.soil, sim.boundary(), sim.case().material.density),
         )
         .map_err(anyhow::Error::from)
         .and_then(|()| self.report.finish(sim, &self.opts.out, &self.series));
@@ -446,11 +446,13 @@ impl<'a, const D: usize> Runner<'a, D> {
             dimension: D,
             particles: Particles {
                 soil: sim.soil.len(),
-                boundary: sim.walls.len(),
+                boundary: sim.boundary_count(),
+                boundary_held: sim.site.as_ref().map(|_| sim.boundary_held()),
             },
             steps: sim.steps,
             simulated_time_s: sim.time,
             wall_seconds: wall,
+            peak_resident_bytes: crate::bench::peak_rss(),
             particle_steps_per_second: sim.soil.len() as Real * sim.steps as Real / wall.max(1e-9),
             threads: rayon::current_num_threads(),
             device: self.stepper.name(),

@@ -35,7 +35,12 @@ impl std::fmt::Display for Status {
 #[derive(Clone, Debug, Serialize)]
 pub struct Particles {
     pub soil: usize,
+    /// The case's boundary particles: its walls, or its whole terrain.
     pub boundary: usize,
+    /// A field case: the most of its terrain's particles held at once,
+    /// near the flow (`scene::layer::TerrainParticles`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub boundary_held: Option<usize>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -46,6 +51,10 @@ pub struct Summary {
     pub steps: u64,
     pub simulated_time_s: Real,
     pub wall_seconds: Real,
+    /// The process's peak resident memory when its steps ended, bytes
+    /// (Linux `VmHWM`; 0 where unknown): what `talus check` estimates.
+    /// The animation and the page are drawn after it.
+    pub peak_resident_bytes: u64,
     /// Soil particle-steps per wall second.
     pub particle_steps_per_second: Real,
     pub threads: usize,

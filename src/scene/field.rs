@@ -23,8 +23,9 @@
 //! is 1e5-1e7 m from its origin): in f64 they resolve 1e-9 m there, so no
 //! local origin is needed.
 
-use super::layer::{below, plan_lattice};
+use super::layer::{TerrainParticles, plan_lattice};
 use super::{Scene, initial_stress};
+use crate::boundary::Walls;
 use crate::case::site::{Release, Terrain};
 use crate::case::{Case, check_friction_value};
 use crate::particles::{Soil, check_count};
@@ -35,9 +36,11 @@ use crate::terrain::friction_map::FrictionMap;
 use crate::terrain::raster::Raster;
 
 /// A field case's site: the bed the terrain contact keeps the soil above,
-/// and the grid of the hazard maps.
+/// the terrain's particles under it, and the grid of the hazard maps.
 pub struct Site<const D: usize> {
     pub bed: Bed<D>,
+    /// The terrain's boundary particles, held where the flow is (`cover`).
+    pub terrain: TerrainParticles<D>,
     pub map: Map,
     /// The basal law over the map, where the case maps its parameters.
     pub friction: Option<FrictionMap>,
@@ -73,11 +76,10 @@ pub fn build<const D: usize>(
     check_count(plan_points * (layers as Real + 1.0), "terrain particles").map_err(at_dx)?;
     check_count(soil_estimate(&bed, &lo, &hi, dx), "soil particles").map_err(at_dx)?;
     let (soil, release_volume, source_top) = fill(case, &bed, &lo, &hi);
-    let walls = below(
+    let particles = TerrainParticles::new(
         &bed,
         bed.normal_step(dx),
-        &lo,
-        &hi,
+        (&lo, &hi),
         dx,
         layers,
         case.boundary.condition,
@@ -89,12 +91,7 @@ pub fn build<const D: usize>(
         ));
     }
     let up = D - 1;
-    let z_lo = walls
-        .x
-        .iter()
-        .map(|x| x[up])
-        .fold(Real::INFINITY, Real::min)
-        - dx;
+    let z_lo = particles.lowest() - dx;
     let z_top = soil
         .x
         .iter()
@@ -134,11 +131,24 @@ pub fn build<const D: usize>(
     let friction = friction_map(case, &bed, &soil)?;
     Ok(Scene {
         soil,
-        walls,
+        walls: Walls::default(),
         lo: lo_box,
         hi: hi_box,
-        site: Some(Site { friction, bed, map }),
+        site: Some(Site {
+            friction,
+            bed,
+            terrain: particles,
+            map,
+        }),
     })
+}
+
+impl<const D: usize> Site<D> {
+    /// Makes `walls` hold the terrain's particles within `reach` of the
+    /// soil at `x` (`TerrainParticles::cover`); whether they changed.
+    pub fn cover(&mut self, x: &[Vector<D>], reach: Real, walls: &mut Walls<D>) -> bool {
+        self.terrain.cover(&self.bed, x, reach, walls)
+    }
 }
 
 /// The basal law over the DEM's grid where the case maps its parameters

@@ -197,9 +197,9 @@ pub fn through_checkpoint_of<const D: usize>(
     sim: &Simulation<D>,
     integrator: &Integrator<D>,
 ) -> (Simulation<D>, Integrator<D>) {
-    let (sim, _, state) = through_file(sim, &Report::new(sim), Some(integrator.resume_state()));
+    let (mut sim, _, state) = through_file(sim, &Report::new(sim), Some(integrator.resume_state()));
     let mut resumed = Integrator::new(&sim);
-    resumed.resume(&sim, state.as_ref().unwrap());
+    resumed.resume(&mut sim, state.as_ref().unwrap());
     (sim, resumed)
 }
 
