@@ -56,18 +56,17 @@ fn plan<const D: usize>(case: &Case) -> Result<Plan, String> {
     let mut sim = Simulation::<D>::new(case.clone(), Scene::build(case)?);
     let mut integrator = Integrator::new(&sim);
     let mut report = Report::new(&sim);
-    // One step to warm up (thread pool, first allocations), then at least
-    // three timed, as many as fit in `TIMED_WALL_S` (up to 50: three steps
-    // of a small case read 6 to 10 s for the same 9 s run), each with the
-    // report's maps taken as a run takes them.
+    // One step to warm up (thread pool, first allocations), then three
+    // timed, each with the report's maps taken as a run takes them (a
+    // fixed count: what the check prints after them, the volumes, must
+    // not depend on the machine's speed).
     let _ = integrator.step(&mut sim);
     report.update(&sim);
     let start = Instant::now();
-    let mut timed = 0;
-    while timed < 3 || (timed < 50 && start.elapsed().as_secs_f64() < TIMED_WALL_S) {
+    let timed = 3;
+    for _ in 0..timed {
         let _ = integrator.step(&mut sim);
         report.update(&sim);
-        timed += 1;
     }
     let per_step = start.elapsed().as_secs_f64() / timed as Real;
     let dt = sim.dt;
@@ -99,9 +98,6 @@ fn plan<const D: usize>(case: &Case) -> Result<Plan, String> {
         thin_layer_volume: sim.entrainment.as_ref().map(|e| e.layer_volume()),
     })
 }
-
-/// The wall time `talus check` times steps for, beyond the first three, s.
-const TIMED_WALL_S: Real = 0.3;
 
 /// The most memory a run of `sim` holds, measured in this process: the
 /// scene built, the lists and buffers of the steps, the report's maps
