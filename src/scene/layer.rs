@@ -25,15 +25,18 @@ const TILE: usize = 8;
 /// box, `layers` deep, held only where the flow can meet them.
 ///
 /// The whole terrain of a field case is most of its particles (770,580 under
-/// the 2,793 of Mt St Helens at dx 2 m, 97 % of its memory), and a flow
-/// meets a few per cent of them. The particles are made by tiles of the
-/// plan lattice: `cover` holds the tiles within a reach of the soil (the
-/// neighbour lists' support plus skin), made as the flow comes near, let
-/// go once it has gone, and copied over while it stays. A tile's particles
-/// are the same wherever and whenever they are made, and held in the
-/// order of their tiles, so that a particle meets its terrain neighbours in
-/// the same order however much of the terrain is held: a run gives the
-/// same numbers, to the bit, as with the whole terrain held (tests/terrain.rs).
+/// the 2,793 of Mt St Helens at dx 2 m) and of its memory (its bench row
+/// peaked at 200.6 MB with the whole terrain, 15.1 MB with the terrain held
+/// near the flow), and a flow meets a few per cent of it. The particles are
+/// made by tiles of the plan lattice: `cover` holds the tiles within a reach
+/// of the soil (the neighbour lists' support plus skin) and half a tile
+/// more, made as the flow comes near, let go once it has gone, and copied
+/// over while it stays. A tile's particles are the same wherever and
+/// whenever they are made, and held in the order of their tiles, so that a
+/// particle meets its terrain neighbours in the same order however much of
+/// the terrain is held: a run gives the same numbers, to the bit, as with
+/// the whole terrain held (tests/field.rs,
+/// `the_terrain_held_near_the_flow_gives_the_run_of_the_whole_terrain`).
 #[derive(Clone, Debug)]
 pub struct TerrainParticles<const D: usize> {
     /// The plan box's lower corner.
