@@ -333,7 +333,7 @@ impl Entrainment {
         }
         if count > 0 && !soil.load.is_empty() {
             let n = soil.len();
-            soil.state.load.resize(n, 0.0);
+            soil.state.load.resize(n, [0.0; 2]);
         }
         count
     }

@@ -236,6 +236,13 @@ impl<const D: usize> Integrator<D> {
         true
     }
 
+    /// Builds the neighbour lists now, whether they hold or not (`talus
+    /// check` times a build).
+    pub fn build_lists(&mut self, sim: &mut Simulation<D>) {
+        self.list.invalidate();
+        self.update_lists(sim, false);
+    }
+
     /// How many times the neighbour lists have been built.
     pub fn neighbour_builds(&self) -> u64 {
         self.list.builds
@@ -392,9 +399,9 @@ impl<const D: usize> Integrator<D> {
         }
         let (contacts, rank) = (self.buffers.contacts(), self.list.rank());
         sim.soil.load = (0..n)
-            .map(|i| contacts[rank[i] as usize].push.norm())
+            .map(|i| [contacts[rank[i] as usize].push.norm(); 2])
             .collect();
-        self.next.load.resize(n, 0.0);
+        self.next.load.resize(n, [0.0; 2]);
     }
 
     /// Stores the soil in cell order when a reordering is due and the
@@ -433,7 +440,6 @@ fn cover<const D: usize>(
 ) {
     if site.is_some_and(|site| site.cover(x, reach, walls)) {
         wall_cells.build(&walls.x);
-        wall_cells.mark_reach();
     }
 }
 
@@ -578,7 +584,7 @@ fn advance<const D: usize>(
     let dt = if full { dt } else { 0.5 * dt };
     let inv_sqrt3 = 1.0 / (3.0 as Real).sqrt();
     if !rates.contacts.is_empty() {
-        let keep = (-dt / rates.load_time).exp();
+        let keep = (-dt / boundary::friction::stage_time(rates.load_time)).exp();
         out.load.par_iter_mut().enumerate().for_each(|(i, load)| {
             let push = rates.contacts[rates.rank[i] as usize].push.norm();
             *load = boundary::friction::relax_load(from.load[i], push, keep);
@@ -607,7 +613,7 @@ fn advance<const D: usize>(
             let mut v_new = from.v[i] + r.acc * dt;
             let contact = rates.friction.zip(rates.contacts.get(k));
             if let Some((law, c)) = contact {
-                let loaded = boundary::friction::loaded(&c.push, loads[i]);
+                let loaded = boundary::friction::loaded(&c.push, &loads[i]);
                 // Out of contact (most particles) friction does nothing.
                 if loaded != Vector::<D>::zeros() {
                     let law = rates

@@ -4,6 +4,11 @@
 use crate::space::{Real, Sym3, Tensor3, Vector};
 use serde::{Deserialize, Serialize};
 
+/// A particle's normal load for basal friction: the walls' push relaxed
+/// once and twice over the load time, `[N_1, N_2]`
+/// (`boundary::friction::acting_load` gives the load friction acts on).
+pub type Load = [Real; 2];
+
 /// The evolving state of the soil particles: what a time step advances
 /// (the integrator keeps a second one for its half step).
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
@@ -15,10 +20,10 @@ pub struct State<const D: usize> {
     pub sigma: Vec<Sym3>,
     /// Accumulated deviatoric plastic strain.
     pub adps: Vec<Real>,
-    /// The normal load basal friction acts on, `N` of `boundary::friction`
-    /// (an acceleration, m/s^2; zero out of contact); empty in a case
-    /// without friction walls.
-    pub load: Vec<Real>,
+    /// The normal load basal friction acts on, `[N_1, N_2]` of
+    /// `boundary::friction` (accelerations, m/s^2; zero out of contact);
+    /// empty in a case without friction walls.
+    pub load: Vec<Load>,
 }
 
 /// Moving (soil) particles: their state (read through `Deref`: `soil.x`)

@@ -232,7 +232,6 @@ impl<const D: usize> Simulation<D> {
             wall_cells = wall_cells.in_box_axes();
         }
         wall_cells.build(walls);
-        wall_cells.mark_reach();
         let list = NeighbourList::new(self.cell_list_reaching(reach), support, reach - support);
         (list, wall_cells)
     }

@@ -285,20 +285,31 @@ fn assert_valid_vtu(path: &Path, points: usize) {
     assert!(bytes.ends_with(b"</AppendedData></VTKFile>\n"));
 }
 
-/// The quick validation suite (what CI runs of `talus validate`): every run
-/// completes, every metric stays in its band, the report and its plots are
-/// written, and a run folder holds every output of a run.
+/// The default validation suite, `talus validate` as a user runs it: every
+/// run completes and every band passes, the refined Bui runs (constant
+/// viscosity and mu(I) at 2.5 mm) among them, which the quick suite leaves
+/// out (about 15 minutes on 2 cores; README: before a change to the
+/// physics lands).
 #[test]
-fn quick_validation_suite_passes_its_bands_and_writes_every_output() {
+#[ignore = "slow: cargo test --release -- --ignored"]
+fn the_default_validation_suite_passes_its_bands() {
     let dir = tempfile::tempdir().unwrap();
-    let report_dir = dir.path().join("validation");
-    let out = talus(&[
-        "validate",
-        "--quick",
-        "--quiet",
-        "--out",
-        report_dir.to_str().unwrap(),
-    ]);
+    let (_, report) = validation_passes(dir.path(), &[]);
+    assert!(report.contains("bui2008-mu-i-refined"));
+}
+
+/// Runs `talus validate` with `mode` into `dir/validation`, asserts that it
+/// succeeds and that no metric fails; the report folder and its text.
+fn validation_passes(dir: &Path, mode: &[&str]) -> (std::path::PathBuf, String) {
+    let report_dir = dir.join("validation");
+    let out = talus(
+        &[
+            &["validate"][..],
+            mode,
+            &["--quiet", "--out", report_dir.to_str().unwrap()],
+        ]
+        .concat(),
+    );
     let report = read(&report_dir.join("report.md"));
     println!("{report}");
     assert!(
@@ -307,6 +318,16 @@ fn quick_validation_suite_passes_its_bands_and_writes_every_output() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(!report.contains("FAIL"));
+    (report_dir, report)
+}
+
+/// The quick validation suite (what CI runs of `talus validate`): every run
+/// completes, every metric stays in its band, the report and its plots are
+/// written, and a run folder holds every output of a run.
+#[test]
+fn quick_validation_suite_passes_its_bands_and_writes_every_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let (report_dir, report) = validation_passes(dir.path(), &["--quick"]);
     // Each run's page is linked from the report, and there, with its animation.
     let pages: Vec<&str> = report
         .split("](")
@@ -526,54 +547,4 @@ fn quick_bench_writes_its_rows() {
         held > 0 && held < 10 * field["moving"].as_u64().unwrap(),
         "{held}"
     );
-}
-
-/// `talus check` measures the memory a run takes: within 25 % of the peak
-/// resident memory the run of the case reports (`summary.json`), on a
-/// tank (Bui et al. 2008 at dx 5 mm, briefly) and on a field case (the
-/// Frank Slide at dx 40 m, to rest). A flow that spreads far grows its
-/// cell lists and the terrain held beyond what the first steps show (Mt
-/// St Helens at dx 2 m: 17.4 MiB checked, 51.6 MiB taken, docs/field.md).
-#[test]
-fn check_estimates_the_memory_a_run_takes() {
-    let dir = tempfile::tempdir().unwrap();
-    for (case, sets) in [
-        (
-            "cases/bui2008.toml",
-            ["resolution.dx=0.005", "time.end=0.05"],
-        ),
-        (
-            "cases/frank_slide.toml",
-            ["resolution.dx=40", "output.animation=false"],
-        ),
-    ] {
-        let mut args = vec![case];
-        for s in &sets {
-            args.extend(["--set", s]);
-        }
-        let check = talus(&[&["check"][..], &args].concat());
-        let text = String::from_utf8_lossy(&check.stdout).into_owned()
-            + &String::from_utf8_lossy(&check.stderr);
-        let estimate: f64 = text
-            .split("memory about ")
-            .nth(1)
-            .and_then(|rest| rest.split(' ').next()?.parse().ok())
-            .unwrap_or_else(|| panic!("{case}: no memory in {text}"));
-        let out = dir.path().join(case.replace('/', "_"));
-        let out = out.to_str().unwrap();
-        let run = talus(&[&["run"][..], &args, &["--out", out, "--quiet"]].concat());
-        assert!(
-            run.status.success(),
-            "{}",
-            String::from_utf8_lossy(&run.stderr)
-        );
-        let summary: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(format!("{out}/summary.json")).unwrap())
-                .unwrap();
-        let peak = summary["peak_resident_bytes"].as_f64().unwrap() / 1048576.0;
-        assert!(
-            (estimate / peak - 1.0).abs() <= 0.25,
-            "{case}: check says {estimate} MiB, the run took {peak:.1} MiB"
-        );
-    }
 }

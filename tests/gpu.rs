@@ -400,7 +400,7 @@ fn differences<const D: usize>(cpu: &Simulation<D>, device: &Simulation<D>) -> V
         ("rho", |s, i| vec![s.rho[i]]),
         ("sigma", |s, i| s.sigma[i].0.to_vec()),
         ("adps", |s, i| vec![s.adps[i]]),
-        ("load", |s, i| s.load.get(i).map_or(vec![], |l| vec![*l])),
+        ("load", |s, i| s.load.get(i).map_or(vec![], |l| l.to_vec())),
     ];
     fields
         .iter()

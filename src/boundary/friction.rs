@@ -26,6 +26,7 @@
 //! sliding speed `U = |v_t|` by one of the laws below.
 
 use crate::kernel::Kernel;
+use crate::particles::Load;
 use crate::space::{Real, Vector, indices};
 use serde::{Deserialize, Serialize};
 
@@ -242,24 +243,49 @@ pub(crate) fn push<const D: usize>(normal_sum: &Vector<D>, walls_part: &Vector<D
     n * walls_part.dot(&n).max(0.0)
 }
 
-/// The normal load `N` after a (sub-)step from `load` toward the push `push`
-/// just evaluated (`|N n|`, zero out of contact), `keep = exp(-dt/T)` for
-/// the load time T: the exact solution over the step of `dN/dt = (push -
-/// N)/T` with the push held (it never overshoots, whatever dt/T).
+/// The load after a (sub-)step from `load` toward the push `push` just
+/// evaluated (`|P n|`, zero out of contact), `keep = exp(-dt/T)`: the exact
+/// solutions over the step of `dN_1/dt = (P - N_1)/T` with the push held and
+/// of `dN_2/dt = (N_1 - N_2)/T` with the new `N_1` held (neither overshoots,
+/// whatever dt/T).
 #[inline(always)]
-pub(crate) fn relax_load(load: Real, push: Real, keep: Real) -> Real {
-    push + (load - push) * keep
+pub(crate) fn relax_load(load: Load, push: Real, keep: Real) -> Load {
+    let once = push + (load[0] - push) * keep;
+    [once, once + (load[1] - once) * keep]
 }
 
-/// The push of a friction wall with the magnitude of the relaxed normal
+/// The time of each of the load's two relaxations (`relax_load`) for the
+/// load time T, `sqrt(3) T`: a change of frequency `ω >> 1/T` then reaches
+/// friction in phase reduced by `(1/(ωT))^2`, as through one relaxation of
+/// T (the two stages of time τ pass `3/(ωτ)^2` of it in phase). With τ = T
+/// the tank slab at dx 2.5 mm and E 10 MPa stalled at 0.1 m/s, and the DEM
+/// slab's velocities spread 1 % (tests/friction.rs).
+#[inline]
+pub fn stage_time(load_time: Real) -> Real {
+    (3.0 as Real).sqrt() * load_time
+}
+
+/// The load friction acts on, `N = 2 N_1 - N_2` (never below zero): the
+/// once-relaxed push carried forward by the lag the second relaxation
+/// measures, so that a load changing steadily reaches friction at once
+/// (`N_1` alone lags by T, and a flow's front slid on by `v T`), while a
+/// change faster than T is still reduced by `~2/(ωT)` and a quarter period
+/// late (docs/PHYSICS.md section 6). The two stages are the transfer
+/// `(1 + 2 sT)/(1 + sT)^2`: unit gain and no delay at low frequency.
+#[inline(always)]
+pub(crate) fn acting_load(load: &Load) -> Real {
+    (2.0 * load[0] - load[1]).max(0.0)
+}
+
+/// The push of a friction wall with the magnitude of the acting normal
 /// load: `N n`, n the direction of the evaluated `push` (zero: no contact).
 #[inline(always)]
-pub(crate) fn loaded<const D: usize>(push: &Vector<D>, load: Real) -> Vector<D> {
+pub(crate) fn loaded<const D: usize>(push: &Vector<D>, load: &Load) -> Vector<D> {
     let norm = push.norm();
     if norm == 0.0 {
         return *push;
     }
-    push * (load / norm)
+    push * (acting_load(load) / norm)
 }
 
 impl FrictionLaw {
@@ -443,6 +469,82 @@ impl FrictionLaw {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The acting load of a push sampled every `dt` by `push(t)` to `end`,
+    /// with the load time `t_load`, started at the push (as a run starts it).
+    fn acting(push: impl Fn(Real) -> Real, t_load: Real, dt: Real, end: Real) -> Vec<(Real, Real)> {
+        let keep = (-dt / stage_time(t_load)).exp();
+        let mut load = [push(0.0); 2];
+        (1..=(end / dt).round() as usize)
+            .map(|k| {
+                let t = k as Real * dt;
+                load = relax_load(load, push(t), keep);
+                (t, acting_load(&load))
+            })
+            .collect()
+    }
+
+    /// A load that changes steadily reaches friction at once (one relaxation
+    /// lags it by T: a flow's front slid on by `v T`), a step overshoots by
+    /// `e^-2` at most and settles, and the acting load is never negative.
+    #[test]
+    fn the_acting_load_follows_a_steady_change_without_lag() {
+        let (t_load, dt) = (0.01, 1e-4);
+        let ramp = |t: Real| 100.0 + 2000.0 * t;
+        let (t, n) = *acting(ramp, t_load, dt, 0.5).last().expect("steps");
+        assert!(
+            (n - ramp(t)).abs() < 1e-9 * ramp(t),
+            "{n} against {}",
+            ramp(t)
+        );
+        let step = |t: Real| if t < 0.1 { 10.0 } else { 20.0 };
+        let loads = acting(step, t_load, dt, 0.5);
+        let most = loads.iter().map(|l| l.1).fold(0.0, Real::max);
+        assert!(
+            most > 20.0 && most <= 20.0 * (1.0 + (-2.0 as Real).exp()) + 1e-9,
+            "{most}"
+        );
+        assert!((loads.last().expect("steps").1 - 20.0).abs() < 1e-6);
+        let lift = |t: Real| if t < 0.1 { 10.0 } else { 0.0 };
+        assert!(acting(lift, t_load, dt, 0.5).iter().all(|l| l.1 >= 0.0));
+    }
+
+    /// A fast change of the push (a stress wave of the contact layer)
+    /// reaches friction in phase reduced by `(1/(ωT))^2`, as through one
+    /// relaxation of T: the in-phase part of a sinusoidal push's response,
+    /// measured over whole periods, against `(1 + 3u^2)/(1 + u^2)^2` at
+    /// `u = ωτ`, τ the stage time.
+    #[test]
+    fn a_fast_change_of_the_push_reaches_friction_reduced_and_late() {
+        let (t_load, dt) = (0.01, 1e-6);
+        for omega_t in [5.0, 20.0] {
+            let omega = omega_t / t_load;
+            let period = 2.0 * std::f64::consts::PI / omega;
+            let push = |t: Real| 1.0 + 0.1 * (omega * t).sin();
+            // After ten load times, twenty whole periods.
+            let settle = 10.0 * stage_time(t_load);
+            let from = (settle / period).ceil() * period;
+            let end = from + 20.0 * period;
+            let loads = acting(push, t_load, dt, end);
+            let (mut in_phase, mut norm) = (0.0, 0.0);
+            for &(t, n) in loads.iter().filter(|l| l.0 > from) {
+                in_phase += (n - 1.0) * (omega * t).sin();
+                norm += 0.1 * (omega * t).sin().powi(2);
+            }
+            let gain = in_phase / norm;
+            let u = omega * stage_time(t_load);
+            let expected = (1.0 + 3.0 * u * u) / (1.0 + u * u).powi(2);
+            assert!(
+                (gain - expected).abs() < 0.03 * expected,
+                "ωT {omega_t}: {gain} against {expected}"
+            );
+            let one_relaxation = 1.0 / (1.0 + omega_t * omega_t);
+            assert!(
+                gain < 1.1 * one_relaxation,
+                "ωT {omega_t}: {gain} against {one_relaxation}"
+            );
+        }
+    }
 
     #[test]
     fn laws_take_their_published_values() {

@@ -163,10 +163,10 @@ impl DeviceState {
     pub fn upload<const D: usize>(gpu: &Gpu, state: &State<D>) -> Self {
         let n = state.x.len();
         let sigma: Vec<f64> = state.sigma.iter().flat_map(|s| s.0).collect();
-        let load = if state.load.len() == n {
-            state.load.clone()
+        let load: Vec<f64> = if state.load.len() == n {
+            state.load.iter().flatten().copied().collect()
         } else {
-            vec![0.0; n]
+            vec![0.0; 2 * n]
         };
         Self {
             x: gpu.buffer("x", &flat(&state.x)),
@@ -198,7 +198,8 @@ impl DeviceState {
                 .collect(),
             adps: gpu.read(&self.adps, n),
             load: if load {
-                gpu.read(&self.load, n)
+                let load: Vec<f64> = gpu.read(&self.load, 2 * n);
+                load.chunks_exact(2).map(|l| [l[0], l[1]]).collect()
             } else {
                 Vec::new()
             },

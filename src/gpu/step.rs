@@ -44,7 +44,7 @@ struct Constants {
     time: f64,
     limit: f64,
     next_stage: f64,
-    load_time: f64,
+    stage_time: f64,
     h: f64,
     min_density_ratio: f64,
     law_params: [f64; 4],
@@ -260,7 +260,7 @@ impl<const D: usize> DeviceIntegrator<D> {
             mu_i: rates.mu_i as u32,
             periodic: params.period.is_some() as u32,
             period: params.period.unwrap_or(0.0),
-            load_time: params.load_time,
+            stage_time: crate::boundary::friction::stage_time(params.load_time),
             ..Default::default()
         };
         if let Some(tank) = &params.tank {

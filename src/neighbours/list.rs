@@ -218,13 +218,11 @@ impl<const D: usize> NeighbourList<D> {
                 let mut entries = Vec::new();
                 for xi in chunk {
                     let before = entries.len();
-                    if wall_cells.reaches(xi) {
-                        wall_cells.for_each_image(xi, |j, xq| {
-                            if (xq - walls[j]).norm_squared() < r2 {
-                                entries.push(j as u32 | code(xq[0] - xi[0]));
-                            }
-                        });
-                    }
+                    wall_cells.for_each_image(xi, |j, xq| {
+                        if (xq - walls[j]).norm_squared() < r2 {
+                            entries.push(j as u32 | code(xq[0] - xi[0]));
+                        }
+                    });
                     counts.push((entries.len() - before) as u32);
                 }
                 (counts, entries)

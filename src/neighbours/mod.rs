@@ -24,7 +24,7 @@
 //! which give each pair of soil particles once, in parallel, for sums added
 //! to both sides, and each soil particle's wall neighbours.
 
-use crate::space::{Real, Vector, indices};
+use crate::space::{Real, Vector};
 
 mod list;
 mod pairs;
@@ -56,15 +56,22 @@ pub struct CellList<const D: usize> {
     /// what the box spans (a small flow over a large terrain).
     first: [usize; D],
     extent: [usize; D],
-    /// `cell_start[c]..cell_start[c + 1]` indexes `sorted` for local cell c.
+    /// The block's rows, one per cell of axes 1.. (axis `D - 1` slowest),
+    /// each holding cells only along the run of axis 0 its particles span:
+    /// row `r` has the cells `row_cell[r]..row_cell[r + 1]`, from block
+    /// coordinate `row_first[r]` along axis 0. A flow or a terrain is a
+    /// sheet, and the dense block around it grew as the cube of its extent
+    /// over the cell (Mt St Helens at dx 2 m, 80 s: 2.31 M cells, 9.2 MB,
+    /// for the terrain's 50 k particles); by rows it grows as the sheet's
+    /// area.
+    row_first: Vec<u32>,
+    row_cell: Vec<u32>,
+    /// `cell_start[c]..cell_start[c + 1]` indexes `sorted` for cell c of the rows.
     cell_start: Vec<u32>,
     /// Particle indices ordered by cell (stable: by index within a cell).
     sorted: Vec<u32>,
     /// The position of each particle in `sorted`.
     rank: Vec<u32>,
-    /// One bit per cell of the occupied block: a particle lies within
-    /// REACH cells (set by `mark_reach`, cleared by `build`).
-    reach: Vec<u64>,
 }
 
 impl<const D: usize> CellList<D> {
@@ -84,10 +91,11 @@ impl<const D: usize> CellList<D> {
             dims,
             first: [0; D],
             extent: [0; D],
+            row_first: vec![0],
+            row_cell: vec![0, 0],
             cell_start: vec![0],
             sorted: Vec::new(),
             rank: Vec::new(),
-            reach: Vec::new(),
         }
     }
 
@@ -126,32 +134,47 @@ impl<const D: usize> CellList<D> {
         c
     }
 
-    /// Index of a cell of the occupied block, from coordinates in the whole box.
+    /// The row of a cell of the occupied block, from its coordinates
+    /// within the block (axis 0 aside).
     #[inline]
-    fn linear(&self, c: &[usize; D]) -> usize {
-        self.linear_in_block(&std::array::from_fn(|a| c[a] - self.first[a]))
-    }
-
-    /// Index of a cell of the occupied block, from coordinates within it.
-    #[inline]
-    fn linear_in_block(&self, k: &[usize; D]) -> usize {
-        let mut idx = 0;
-        for a in (0..D).rev() {
-            idx = idx * self.extent[a] + k[a];
+    fn row(&self, k: &[usize; D]) -> usize {
+        let mut row = 0;
+        for a in (1..D).rev() {
+            row = row * self.extent[a] + k[a];
         }
-        idx
+        row
     }
 
-    /// Coordinates within the occupied block of the cell of index `cell`.
+    /// Block coordinates of row `row` (axis 0 left at zero).
     #[inline]
-    fn block_coords(&self, cell: usize) -> [usize; D] {
+    fn row_coords(&self, row: usize) -> [usize; D] {
         let mut k = [0usize; D];
-        let mut rest = cell;
-        for (k, extent) in k.iter_mut().zip(&self.extent) {
+        let mut rest = row;
+        for (k, extent) in k.iter_mut().zip(&self.extent).skip(1) {
             *k = rest % extent;
             rest /= extent;
         }
         k
+    }
+
+    /// The positions in `order` of the particles in the cells `from..=to`
+    /// along axis 0 (block coordinates) of row `row`, clipped to the cells
+    /// the row holds.
+    #[inline(always)]
+    fn span(&self, row: usize, from: usize, to: usize) -> (usize, usize) {
+        let first = self.row_first[row] as usize;
+        let (begin, end) = (self.row_cell[row] as usize, self.row_cell[row + 1] as usize);
+        let lo = begin + from.saturating_sub(first);
+        let hi = (begin + (to + 1).saturating_sub(first)).min(end);
+        if lo >= hi {
+            return (0, 0);
+        }
+        (self.cell_start[lo] as usize, self.cell_start[hi] as usize)
+    }
+
+    /// How many cells the rows of the last build hold.
+    pub fn cells_held(&self) -> usize {
+        self.cell_start.len() - 1
     }
 
     /// Buckets `positions` by cell (counting sort over the occupied block),
@@ -161,7 +184,6 @@ impl<const D: usize> CellList<D> {
     /// deposit at dx 20 m: 2,168 and 1,859 of its 4,510 particles in two
     /// strips).
     pub fn build(&mut self, positions: &[Vector<D>]) {
-        self.reach.clear();
         self.axes = std::array::from_fn(|a| a);
         let n = positions.len();
         let mut lo = [usize::MAX; D];
@@ -190,14 +212,14 @@ impl<const D: usize> CellList<D> {
         for a in 0..D {
             self.extent[a] = hi[a].max(lo[a]) - lo[a] + 1;
         }
-        let n_cells: usize = self.extent.iter().product();
+        self.build_rows(positions);
+        let cells = *self.row_cell.last().expect("rows + 1 entries") as usize;
         self.sorted.resize(n, 0);
         self.rank.resize(n, 0);
-        self.cell_start.clear();
-        self.cell_start.resize(n_cells + 1, 0);
+        zeroed(&mut self.cell_start, cells + 1);
         // `rank` holds each particle's cell until the fill below.
         for (i, x) in positions.iter().enumerate() {
-            let c = self.linear(&self.coords(x)) as u32;
+            let c = self.cell(&self.coords(x)) as u32;
             self.rank[i] = c;
             self.cell_start[c as usize + 1] += 1;
         }
@@ -217,62 +239,45 @@ impl<const D: usize> CellList<D> {
         self.cell_start[0] = 0;
     }
 
-    /// Marks the cells within REACH cells of a particle, so that `reaches`
-    /// answers in one lookup whether a query can meet any (worth it for a
-    /// list built once, such as the boundary: most soil particles are far
-    /// from every wall, and their empty wall queries cost ~7 % of a step).
-    pub fn mark_reach(&mut self) {
-        let n_cells: usize = self.extent.iter().product();
-        self.reach = vec![0; n_cells.div_ceil(64)];
-        let wrap = self.periodic_x.then_some(self.dims[0]);
-        for cell in 0..n_cells {
-            if self.cell_start[cell] == self.cell_start[cell + 1] {
-                continue;
-            }
-            let k = self.block_coords(cell);
-            for offset in indices([0; D], [2 * REACH + 1; D]) {
-                let mut idx = 0;
-                let mut inside = true;
-                for a in (0..D).rev() {
-                    let o = k[a] + offset[a];
-                    let o = match (a, wrap) {
-                        (0, Some(n)) => (o + n - REACH) % n,
-                        _ if o < REACH || o - REACH >= self.extent[a] => {
-                            inside = false;
-                            0
-                        }
-                        _ => o - REACH,
-                    };
-                    idx = idx * self.extent[a] + o;
+    /// The rows of the block (`row_first`, `row_cell`): each row's cells
+    /// from the first to the last along axis 0 that a particle occupies.
+    fn build_rows(&mut self, positions: &[Vector<D>]) {
+        let rows: usize = self.extent[1..].iter().product();
+        zeroed(&mut self.row_first, rows);
+        self.row_first.fill(u32::MAX);
+        // `row_cell[r + 1]` holds the end of row r's run until the sum below.
+        zeroed(&mut self.row_cell, rows + 1);
+        for x in positions {
+            let k = self.block(&self.coords(x));
+            let r = self.row(&k);
+            self.row_first[r] = self.row_first[r].min(k[0] as u32);
+            self.row_cell[r + 1] = self.row_cell[r + 1].max(k[0] as u32 + 1);
+        }
+        for r in 0..rows {
+            let held = match self.row_first[r] {
+                u32::MAX => {
+                    self.row_first[r] = 0;
+                    0
                 }
-                if inside {
-                    self.reach[idx / 64] |= 1 << (idx % 64);
-                }
-            }
+                first => self.row_cell[r + 1] - first,
+            };
+            self.row_cell[r + 1] = self.row_cell[r] + held;
         }
     }
 
-    /// Whether a query at `x` can meet a particle: false only where
-    /// `mark_reach` found none within REACH cells.
+    /// Coordinates within the occupied block, from coordinates in the whole box.
     #[inline]
-    pub fn reaches(&self, x: &Vector<D>) -> bool {
-        if self.reach.is_empty() {
-            return true;
-        }
-        let c = self.coords(x);
-        let mut inside = true;
-        for ((&c, &first), &extent) in c.iter().zip(&self.first).zip(&self.extent) {
-            let end = first + extent - 1;
-            if c + REACH < first || c > end + REACH {
-                return false; // too far from the block on this axis
-            }
-            inside &= c >= first && c <= end;
-        }
-        if !inside {
-            return true; // next to the block: `for_each_image` decides
-        }
-        let idx = self.linear(&c);
-        self.reach[idx / 64] & (1 << (idx % 64)) != 0
+    fn block(&self, c: &[usize; D]) -> [usize; D] {
+        std::array::from_fn(|a| c[a] - self.first[a])
+    }
+
+    /// The index of the cell of whole-box coordinates `c`, occupied at the
+    /// last build.
+    #[inline]
+    fn cell(&self, c: &[usize; D]) -> usize {
+        let k = self.block(c);
+        let r = self.row(&k);
+        (self.row_cell[r] + k[0] as u32 - self.row_first[r]) as usize
     }
 
     /// The period along x, where the grid wraps.
@@ -344,15 +349,13 @@ impl<const D: usize> CellList<D> {
         // (callgrind, the Bui case at 5 mm on one thread).
         let mut k = lo;
         loop {
+            let row = self.row(&self.block(&k));
             for &(from, to, query) in &runs {
                 if from > to {
                     continue;
                 }
-                k[0] = from;
-                let first = self.linear(&k);
-                let last = first + (to - from);
-                let start = self.cell_start[first] as usize;
-                let end = self.cell_start[last + 1] as usize;
+                let first = self.first[0];
+                let (start, end) = self.span(row, from - first, to - first);
                 for &j in &self.sorted[start..end] {
                     f(j as usize, query);
                 }
@@ -371,6 +374,18 @@ impl<const D: usize> CellList<D> {
             }
         }
     }
+}
+
+/// `v` as `n` zeros, growing to twice that when it must grow (as `Vec` does): the
+/// rows and their cells follow the flow's shape, and a count that drifts
+/// up by a few would otherwise allocate at each new maximum (a step
+/// allocates nothing once warm, tests/allocation.rs).
+fn zeroed(v: &mut Vec<u32>, n: usize) {
+    v.clear();
+    if n > v.capacity() {
+        v.reserve_exact(2 * n);
+    }
+    v.resize(n, 0);
 }
 
 #[cfg(test)]
@@ -439,38 +454,38 @@ pub(crate) mod tests {
         assert_eq!(seen, vec![1]);
     }
 
-    /// `reaches` is false only where a query's block of cells holds no
-    /// particle, and it is so inside the occupied block wherever that holds
-    /// (open and periodic grids; particles in two rows, as walls are).
+    /// A sheet lying across the box's diagonal, as a flow on a slope or a
+    /// terrain does, holds cells along the sheet, not the block around it,
+    /// and every neighbour is still found, in the box's axes and in the
+    /// strips' (open and periodic grids).
     #[test]
-    fn reaches_is_false_only_where_no_candidate_is() {
-        let pts: Vec<Vector<2>> = (0..40)
-            .map(|k| Vector::<2>::new(0.02 * k as Real, 0.05 + 0.3 * (k % 2) as Real))
+    fn a_sheet_across_the_box_holds_the_cells_along_it() {
+        let mut rnd = random(41);
+        let pts: Vec<Vector<3>> = (0..4000)
+            .map(|_| {
+                let (u, v) = (rnd(), rnd());
+                Vector::<3>::new(u, v, 0.9 * (1.0 - u) + 0.05 * rnd())
+            })
             .collect();
-        for periodic in [false, true] {
-            let mut cl = CellList::new(Vector::<2>::zeros(), Vector::<2>::new(1.0, 1.0), 0.1);
+        let radius = 0.05;
+        let hi = Vector::<3>::repeat(1.0);
+        for (box_axes, periodic) in [(false, false), (true, false), (false, true)] {
+            let mut cl = CellList::new(Vector::<3>::zeros(), hi, radius);
+            if box_axes {
+                cl = cl.in_box_axes();
+            }
             if periodic {
-                cl = cl.periodic_along_x(1.0, 0.1);
+                cl = cl.periodic_along_x(1.0, radius);
             }
             cl.build(&pts);
-            cl.mark_reach();
-            let (mut near, mut far) = (0, 0);
-            for i in 0..50 {
-                for j in 0..50 {
-                    let x = Vector::<2>::new(0.02 * i as Real + 0.01, 0.02 * j as Real + 0.01);
-                    let mut any = false;
-                    cl.for_each_candidate(&x, |_| any = true);
-                    // The occupied cells: x in [0, 0.8) (all of x if periodic), y in [0.05, 0.4).
-                    let in_block = (periodic || x[0] < 0.8) && x[1] >= 0.05 && x[1] < 0.4;
-                    if any || !in_block {
-                        assert!(cl.reaches(&x) || !any, "at {x:?}, periodic {periodic}");
-                    } else {
-                        assert!(!cl.reaches(&x), "at {x:?}, periodic {periodic}");
-                    }
-                    if !cl.reaches(&x) { far += 1 } else { near += 1 }
-                }
-            }
-            assert!(near > 100 && far > 100);
+            let block: usize = cl.extent.iter().product();
+            assert!(block > 30_000, "{block} cells in the block");
+            assert!(
+                cl.cells_held() * 10 < block,
+                "{} of {block} cells held, box axes {box_axes}, periodic {periodic}",
+                cl.cells_held()
+            );
+            assert_finds_the_brute_force_neighbours(&cl, &pts, radius, 17);
         }
     }
 

@@ -38,15 +38,14 @@ impl<const D: usize> CellList<D> {
     /// The position in `order` of the first particle of strip `s` (the
     /// number of particles for `s` past the last strip).
     pub(super) fn strip_start(&self, s: usize) -> usize {
-        let layer: usize = self.extent[..D - 1].iter().product();
-        let cell = (s * REACH).min(self.extent[D - 1]) * layer;
-        self.cell_start[cell] as usize
+        let layer: usize = self.extent[1..D - 1].iter().product();
+        let row = (s * REACH).min(self.extent[D - 1]) * layer;
+        self.cell_start[self.row_cell[row] as usize] as usize
     }
 
-    /// The runs of the forward half-block of the cell at block coordinates
+    /// The runs of the forward half-block of `cell`, at block coordinates
     /// `k` (itself first), into `runs`; returns how many.
-    fn forward_runs(&self, k: &[usize; D], runs: &mut [Run; MAX_RUNS]) -> usize {
-        let cell = self.linear_in_block(k);
+    fn forward_runs(&self, cell: usize, k: &[usize; D], runs: &mut [Run; MAX_RUNS]) -> usize {
         runs[0] = (
             self.cell_start[cell] as usize,
             self.cell_start[cell + 1] as usize,
@@ -71,7 +70,7 @@ impl<const D: usize> CellList<D> {
                 continue;
             }
             let from = if row == rows / 2 { REACH + 1 } else { 0 };
-            count = self.row_runs(&r, k[0], from, runs, count);
+            count = self.row_runs(self.row(&r), k[0], from, runs, count);
         }
         count
     }
@@ -83,7 +82,7 @@ impl<const D: usize> CellList<D> {
     /// those left of the block stay unsigned.
     fn row_runs(
         &self,
-        r: &[usize; D],
+        row: usize,
         x: usize,
         from: usize,
         runs: &mut [Run; MAX_RUNS],
@@ -93,13 +92,11 @@ impl<const D: usize> CellList<D> {
         let (lo, hi) = (x + from, x + 2 * REACH);
         let mut push = |lo: usize, hi: usize, shift: Real| {
             if lo <= hi {
-                let mut c = *r;
-                c[0] = lo;
-                let first = self.linear_in_block(&c);
-                let last = first + (hi - lo);
-                let (start, end) = (self.cell_start[first], self.cell_start[last + 1]);
-                runs[count] = (start as usize, end as usize, shift);
-                count += 1;
+                let (start, end) = self.span(row, lo, hi);
+                if start < end {
+                    runs[count] = (start, end, shift);
+                    count += 1;
+                }
             }
         };
         if !self.periodic_x {
@@ -123,20 +120,25 @@ impl<const D: usize> CellList<D> {
     /// `x_a` that gives the pair's nearest image.
     #[inline(always)]
     pub(super) fn for_each_forward_pair(&self, s: usize, mut f: impl FnMut(usize, usize, Real)) {
-        let layer: usize = self.extent[..D - 1].iter().product();
+        let layer: usize = self.extent[1..D - 1].iter().product();
         let layers = s * REACH..((s + 1) * REACH).min(self.extent[D - 1]);
         let mut runs = [(0, 0, 0.0); MAX_RUNS];
-        for cell in layers.start * layer..layers.end * layer {
-            let (start, end) = (self.cell_start[cell], self.cell_start[cell + 1]);
-            if start == end {
-                continue;
-            }
-            let count = self.forward_runs(&self.block_coords(cell), &mut runs);
-            for a in start as usize..end as usize {
-                for (r, &(from, to, shift)) in runs[..count].iter().enumerate() {
-                    let from = if r == 0 { a + 1 } else { from };
-                    for b in from..to {
-                        f(a, b, shift);
+        for row in layers.start * layer..layers.end * layer {
+            let mut k = self.row_coords(row);
+            let begin = self.row_cell[row] as usize;
+            for cell in begin..self.row_cell[row + 1] as usize {
+                let (start, end) = (self.cell_start[cell], self.cell_start[cell + 1]);
+                if start == end {
+                    continue;
+                }
+                k[0] = self.row_first[row] as usize + (cell - begin);
+                let count = self.forward_runs(cell, &k, &mut runs);
+                for a in start as usize..end as usize {
+                    for (r, &(from, to, shift)) in runs[..count].iter().enumerate() {
+                        let from = if r == 0 { a + 1 } else { from };
+                        for b in from..to {
+                            f(a, b, shift);
+                        }
                     }
                 }
             }
@@ -276,7 +278,6 @@ mod tests {
         let hi = Vector::<3>::new(1.0, 0.5, 1.0);
         let mut wall_cells = CellList::new(Vector::<3>::zeros(), hi, radius + skin);
         wall_cells.build(&walls);
-        wall_cells.mark_reach();
         let mut list = NeighbourList::new(
             CellList::new(Vector::<3>::zeros(), hi, radius + skin),
             radius,

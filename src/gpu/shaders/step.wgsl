@@ -27,17 +27,18 @@ struct Step {
     // 1: a field case's terrain contact (the bed of `terrain`).
     terrain_contact: u32,
     pad: u32,
-    // The step dt, and exp(-dt'/T) of each sub-step dt' (half, full), as
+    // The step dt, and exp(-dt'/τ) of each sub-step dt' (half, full), as
     // final_time_step sets them.
     dt: f64,
     keep_half: f64,
     keep_full: f64,
     // The clock, the time the step may not pass, the next stage's time
-    // (infinity: none), the load time T.
+    // (infinity: none), the time τ of the load's two relaxations
+    // (boundary::friction::stage_time).
     time: f64,
     limit: f64,
     next_stage: f64,
-    load_time: f64,
+    stage_time: f64,
     h: f64,
     min_density_ratio: f64,
     // The law's parameters (gpu::step::law) and its pore pressure ratio.
@@ -189,8 +190,8 @@ fn final_time_step() {
     }
     dt = max(dt, 2.2250738585072014e-308);
     step.dt = dt;
-    step.keep_half = exp_f64(-0.5 * dt / step.load_time);
-    step.keep_full = exp_f64(-dt / step.load_time);
+    step.keep_half = exp_f64(-0.5 * dt / step.stage_time);
+    step.keep_full = exp_f64(-dt / step.stage_time);
     result[0] = dt;
     result[1] = lands;
     atomicStore(&bad, 4294967295u);
@@ -207,7 +208,8 @@ fn start_loads(@builtin(global_invocation_id) id: vec3<u32>) {
     for (var a = 0u; a < D; a++) {
         push[a] = contact[i * (D + 1u) + a];
     }
-    load_a[i] = norm(push);
+    load_a[2u * i] = norm(push);
+    load_a[2u * i + 1u] = norm(push);
 }
 
 // A symmetric 3x3 tensor from its six components (space::Sym3).
@@ -473,10 +475,15 @@ fn advance(i: u32, full: bool) {
             push[a] = contact[i * (D + 1u) + a];
         }
         let p = norm(push);
-        let load = p + (load_a[i] - p) * keep_load;
-        load_b[i] = load;
+        // boundary::friction::relax_load and acting_load: two relaxations,
+        // the load acting their extrapolation.
+        let once = p + (load_a[2u * i] - p) * keep_load;
+        let twice = once + (load_a[2u * i + 1u] - once) * keep_load;
+        load_b[2u * i] = once;
+        load_b[2u * i + 1u] = twice;
+        let load = max(2.0 * once - twice, 0.0);
         if step.law != 0u && p > 0.0 {
-            // boundary::friction::loaded: N n with the relaxed load.
+            // boundary::friction::loaded: N n with the acting load.
             var loaded: array<f64, 3>;
             for (var a = 0u; a < D; a++) {
                 loaded[a] = push[a] * (load / p);
