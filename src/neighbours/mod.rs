@@ -8,7 +8,9 @@
 //! is about 40 % of the pair loop's time in 3D, and the finer cells measured
 //! 13-17 % faster overall (`talus bench --quick`, back to back). Particles are bucketed by a counting sort
 //! (two passes, no allocation once the buffers have grown) over the block of
-//! cells they occupy. A particle outside the
+//! cells they occupy, each row of the block holding only the cells between
+//! its first and last particle along axis 0 (a sheet of flow or terrain
+//! holds cells along it, not the block around it). A particle outside the
 //! box is clamped into an edge cell: the pairs it then meets are farther than
 //! the support and the kernel is zero there, so the sums stay exact; leaving
 //! the domain is detected and reported by the simulation.
@@ -177,7 +179,7 @@ impl<const D: usize> CellList<D> {
         self.cell_start.len() - 1
     }
 
-    /// Buckets `positions` by cell (counting sort over the occupied block),
+    /// Buckets `positions` by cell (counting sort over the rows' cells),
     /// the strips' axis the block's longest (`axes`): a flow spread over a
     /// plain lies in two or three strips along the vertical, and the pair
     /// pass's two colours then ran on one thread each (the Frank Slide's
