@@ -129,6 +129,12 @@ impl Flow {
     /// The flow of `sim`, whose time step at rest is `dt`.
     fn of<const D: usize>(sim: &Simulation<D>, dt: Real) -> Flow {
         let g = sim.case().gravity::<D>();
+        if g.norm() == 0.0 {
+            return Flow {
+                more_steps: 1.0,
+                builds: 0.0,
+            };
+        }
         let down = g.normalize();
         let depth = |x: Vector<D>| x.dot(&down);
         let top = sim
