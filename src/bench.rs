@@ -19,7 +19,7 @@ use crate::gpu::Gpu;
 use crate::gpu::step::DeviceIntegrator;
 use crate::integrator::Integrator;
 use crate::report::Report;
-use crate::run::Device;
+use crate::run::{self, Device};
 use crate::scene::Scene;
 use crate::simulation::Simulation;
 use crate::space::{InDimension, Real, dispatch};
@@ -382,7 +382,7 @@ pub fn run(job: &Job) -> anyhow::Result<Row> {
         .num_threads(job.threads)
         .build()
         .expect("thread pool");
-    reset_peak_rss();
+    run::reset_peak_rss();
     pool.install(|| dispatch(job.case.dimension, Measure(job)))
 }
 
@@ -414,7 +414,7 @@ fn measure<const D: usize>(job: &Job) -> Row {
     let simulated = sim.time - start_time;
     let moving = sim.soil.len();
     let steps = sim.steps - start_steps;
-    let peak = peak_rss();
+    let peak = run::peak_rss();
     Row {
         case: job.label.clone(),
         dimension: D,
@@ -465,7 +465,7 @@ fn measure_on_device<const D: usize>(job: &Job) -> anyhow::Result<Row> {
     let moving = sim.soil.len();
     let particles = (moving + sim.boundary_held()) as Real;
     let steps = sim.steps - start_steps;
-    let peak = peak_rss();
+    let peak = run::peak_rss();
     Ok(Row {
         case: job.label.clone(),
         dimension: D,
@@ -516,24 +516,6 @@ fn disorder<const D: usize>(sim: &mut Simulation<D>, job: &Job) {
         }
         sim.soil.permute(&order, &mut Vec::new());
     }
-}
-
-/// Resets the kernel's peak-RSS mark of this process (Linux; a no-op elsewhere).
-fn reset_peak_rss() {
-    let _ = std::fs::write("/proc/self/clear_refs", "5");
-}
-
-/// Peak resident set size in bytes (Linux `VmHWM`; 0 where unknown).
-pub(crate) fn peak_rss() -> u64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
-        })
-        .map(|kib| kib * 1024)
-        .unwrap_or(0)
 }
 
 /// The table `talus bench` prints.

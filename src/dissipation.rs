@@ -195,19 +195,12 @@ impl MaterialPairs {
         self.softening = 0.01 * h * h;
     }
 
-    /// The pair of materials `a` and `b`.
-    /// The table of `model`'s materials.
-    pub fn of<const D: usize>(model: &crate::physics::Model<'_, D>) -> Self {
-        let mut pairs = Self::default();
-        pairs.fill::<D>(model.materials, model.viscosity, model.kernel.h());
-        pairs
-    }
-
     /// Every pair's constants, row by row (material a's row, b's column).
     pub(crate) fn table(&self) -> &[MaterialPair] {
         &self.table
     }
 
+    /// The pair of materials `a` and `b`.
     #[inline(always)]
     pub fn get(&self, a: u16, b: u16) -> &MaterialPair {
         &self.table[a as usize * self.materials + b as usize]

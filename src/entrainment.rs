@@ -32,8 +32,8 @@
 //! McDougall & Hungr's growth law (`tests/erosion.rs` checks it).
 
 use crate::case::InitialStress;
+use crate::hazard::footprint;
 use crate::particles::Soil;
-use crate::report::hazard::footprint;
 use crate::scene::layer::plan_lattice;
 use crate::scene::{Site, initial_stress};
 use crate::space::{Real, Vector};
@@ -323,7 +323,7 @@ impl Entrainment {
                 let over = columns[c].mass / dx.powi(up as i32);
                 let sigma = initial_stress::<D>(&self.initial_stress, self.gravity, &[(over, 1.0)]);
                 let mass = self.density * particle;
-                soil.push(x, self.density, mass, sigma, crate::simulation::ERODIBLE);
+                soil.push(x, self.density, mass, sigma, crate::particles::ERODIBLE);
                 *soil.id.last_mut().expect("just pushed") = self.next_id;
                 self.next_id += 1;
                 self.owed[c] -= particle;

@@ -16,9 +16,11 @@
 //! never steps past a stage time or an output time.
 
 use crate::boundary::friction::{BedShare, Contact};
-use crate::boundary::{self, FrictionLaw, WallPressure, Walls, contact};
+use crate::boundary::{self, WallPressure, Walls};
 use crate::case::{Case, Setup};
+use crate::contact;
 use crate::dissipation::{Dissipation, Viscosity};
+use crate::friction_law::FrictionLaw;
 use crate::kernel::Kernel;
 use crate::neighbours::{CellList, NeighbourList, Reference};
 use crate::particles::{Soil, State};

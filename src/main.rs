@@ -385,7 +385,8 @@ fn execute(command: Command) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Report { dir } => {
-            println!("written: {}", page::write(&dir)?.display());
+            let path = talus::sweep::page::write_folder(&dir)?;
+            println!("written: {}", path.display());
             Ok(())
         }
         Command::Compare {

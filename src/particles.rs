@@ -4,6 +4,10 @@
 use crate::space::{Real, Sym3, Tensor3, Vector};
 use serde::{Deserialize, Serialize};
 
+/// The material index of an erodible layer's particles (`[erodible]`; the
+/// release's is 0).
+pub const ERODIBLE: u16 = 1;
+
 /// A particle's normal load for basal friction: the walls' push relaxed
 /// once and twice over the load time, `[N_1, N_2]`
 /// (`boundary::friction::acting_load` gives the load friction acts on).

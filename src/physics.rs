@@ -63,7 +63,7 @@ pub struct Model<'a, const D: usize> {
     /// `dsigma/dt = -sigma c_s/h` (over one acoustic time of the support): a
     /// grain in flight has no contacts, and a stress kept from the bulk would
     /// throw it off the first wall it meets. Such a particle then rests on
-    /// the wall contact (`boundary::contact`), half a spacing into the wall.
+    /// the wall contact (`contact`), half a spacing into the wall.
     pub relax_isolated: bool,
     /// Whether the friction walls' share of the bed is wanted (a basal law
     /// with stresses: `boundary::friction::Contact::basal`).
@@ -281,6 +281,14 @@ impl<const D: usize> Neighbourhood<'_, D> {
 }
 
 impl<const D: usize> Model<'_, D> {
+    /// The constants of each pair of the model's materials
+    /// (`dissipation::MaterialPairs`).
+    pub fn material_pairs(&self) -> MaterialPairs {
+        let mut pairs = MaterialPairs::default();
+        pairs.fill::<D>(self.materials, self.viscosity, self.kernel.h());
+        pairs
+    }
+
     /// r, `W'(r)` and `grad_i W_ij` at `x_ij`, `r^2 = |x_ij|^2` inside the support.
     #[inline(always)]
     fn gradient(&self, xij: &Vector<D>, r2: Real) -> (Real, Real, Vector<D>) {

@@ -8,9 +8,10 @@ use crate::case::Case;
 use crate::case::FrameFormat;
 use crate::integrator::Integrator;
 use crate::output::{soil_rows, vtk};
+use crate::particles::ERODIBLE;
 use crate::report::Report;
 use crate::scene::Scene;
-use crate::simulation::{ERODIBLE, Simulation};
+use crate::simulation::Simulation;
 use crate::space::{InDimension, Real, Vector, dispatch};
 use std::fmt;
 use std::time::Instant;
@@ -229,7 +230,7 @@ fn run_outputs<const D: usize>(sim: &Simulation<D>, report: &Report) -> (usize, 
         seconds += start.elapsed().as_secs_f64();
         let _ = std::fs::remove_dir_all(&dir);
     }
-    (crate::bench::peak_rss() as usize, seconds)
+    (crate::run::peak_rss() as usize, seconds)
 }
 
 /// How many spacings thick a layer of particles must be to hold on a

@@ -9,7 +9,7 @@ use crate::entrainment::{Base, Entrainment};
 use crate::kernel::Kernel;
 use crate::material::DruckerPrager;
 use crate::neighbours::{CellList, NeighbourList};
-use crate::particles::Soil;
+use crate::particles::{ERODIBLE, Soil};
 use crate::scene::{Scene, Site, tank};
 use crate::space::{Real, Vector};
 use crate::stages::Stages;
@@ -365,10 +365,6 @@ impl<const D: usize> Simulation<D> {
             .sum()
     }
 }
-
-/// The material index of an erodible layer's particles (`[erodible]`; the
-/// release's is 0).
-pub const ERODIBLE: u16 = 1;
 
 /// The case's Drucker-Prager fit (resolved at validation).
 fn dp_fit(case: &Case) -> crate::material::DpFit {

@@ -10,8 +10,9 @@ mod common;
 
 use common::talus;
 use talus::integrator::Integrator;
+use talus::particles::ERODIBLE;
 use talus::scene::Scene;
-use talus::simulation::{ERODIBLE, Simulation};
+use talus::simulation::Simulation;
 use talus::space::Vector;
 
 /// The summary of the tank case `text` run with `sets` into `dir`.

@@ -10,7 +10,7 @@
 
 mod common;
 
-use talus::boundary::FrictionLaw;
+use talus::friction_law::FrictionLaw;
 use talus::integrator::Integrator;
 use talus::simulation::Simulation;
 use talus::space::Real;

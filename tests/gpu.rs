@@ -6,10 +6,10 @@
 mod common;
 
 use common::talus;
-use talus::boundary::FrictionLaw;
 use talus::boundary::friction::Contact;
 use talus::boundary::{WallCondition, Walls};
 use talus::case::Case;
+use talus::friction_law::FrictionLaw;
 use talus::gpu::Gpu;
 use talus::gpu::cells::DeviceCells;
 use talus::gpu::rates::DeviceRates;

@@ -554,7 +554,7 @@ fn hydrostatic_wall_pressure_holds_a_thin_layer_higher() {
 /// A particle alone, dropped with a stress it kept from a bulk (a frozen
 /// 1 kPa pressure), on a Coulomb floor. With `numerics.relax_isolated_stress`
 /// it sheds that stress in flight, lands, and the wall contact holds it at
-/// rest half a spacing into the floor (`boundary::contact`); without, the
+/// rest half a spacing into the floor (`contact`); without, the
 /// wall images push on its frozen stress and it does not settle on the floor.
 #[test]
 fn isolated_particle_sheds_its_stress_and_comes_to_rest_on_the_floor() {

@@ -685,7 +685,7 @@ fn animate(
 /// does; returns its path.
 #[pyfunction]
 fn report(py: Python<'_>, dir: PathBuf) -> PyResult<PathBuf> {
-    py.detach(|| talus::report::page::write(&dir))
+    py.detach(|| talus::sweep::page::write_folder(&dir))
         .map_err(runtime)
 }
 

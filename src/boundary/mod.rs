@@ -1,6 +1,6 @@
 //! The boundary: fixed wall and terrain particles, what they show the soil
-//! (images), the basal friction they apply, and the terrain contact that
-//! catches what gets past them (docs/PHYSICS.md section 6). One mechanism serves
+//! (images) and the basal friction they apply (docs/PHYSICS.md section 6;
+//! the terrain contact that catches what gets past them is `contact`). One mechanism serves
 //! the tank walls of laboratory cases and the terrain of field cases: both
 //! are `Walls`, both take one of the `WallCondition`s, and friction acts on
 //! the walls' normal push in both.
@@ -9,21 +9,17 @@
 //!   particle (Bui et al. 2008 style, as docs/PHYSICS.md section 6 suggests):
 //!   its density, stress and artificial stress, and its velocity reversed
 //!   (no slip) or mirrored across the wall (free slip, friction).
-//! - `friction`: the friction laws and the Coulomb impulse on the normal push.
+//! - `friction`: the normal load and the Coulomb impulse on it, by the
+//!   case's law (`friction_law`).
 //! - `dissipation`: the viscosity and the dissipative pressure jump on
 //!   soil-wall pairs (the jump along the wall's normal).
-//! - `contact`: field cases: a particle that has sunk into the terrain is put
-//!   back on it, its velocity into the ground taken out, and the same
-//!   friction law applied to the impulse that stopped it.
 
-pub mod contact;
 mod dissipation;
 pub mod friction;
 mod images;
 mod walls;
 
 pub(crate) use dissipation::wall_jump;
-pub use friction::FrictionLaw;
 pub(crate) use images::{add_images, hydrostatic_pressure};
 pub use walls::Walls;
 

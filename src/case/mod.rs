@@ -5,16 +5,16 @@
 
 pub mod site;
 
-use crate::boundary::FrictionLaw;
 use crate::boundary::{WallCondition, WallPressure};
 use crate::dissipation::Dissipation;
+use crate::friction_law::FrictionLaw;
 use crate::kernel::KernelKind;
 use crate::material::{DpFit, DruckerPrager, MaterialParams, MuI};
 use crate::particles::check_count;
 use crate::physics::ArtificialStress;
 use crate::space::{Real, Vector};
-use crate::terrain::friction_map::FrictionZone;
 use serde::{Deserialize, Serialize};
+use site::FrictionZone;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 

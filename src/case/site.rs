@@ -4,6 +4,7 @@
 
 use crate::space::Real;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The ground: a DEM (3D) or a profile (2D; 3D with a cross-section).
@@ -355,3 +356,15 @@ pub const MAX_HEIGHT: Real = 1.0e5;
 /// The largest map coordinate a case may give, m (UTM and state-plane
 /// coordinates are below 1e7 m).
 pub const MAX_COORDINATE: Real = 1.0e9;
+
+/// A polygon with values of basal parameters inside it
+/// (`[[boundary.friction_zones]]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrictionZone {
+    /// GeoJSON (`.geojson`, `.json`) or a CSV of `x,y` vertices, in the
+    /// DEM's map coordinates.
+    pub polygon: PathBuf,
+    /// Parameter name to value, e.g. `mu = 0.3`.
+    #[serde(flatten)]
+    pub values: BTreeMap<String, Real>,
+}

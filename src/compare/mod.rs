@@ -23,10 +23,9 @@
 //! misses and false alarms over the observed area.
 
 pub mod observed;
-pub mod outline;
 
+use crate::folder::FieldRun;
 use crate::output::plot::{self, Outcome};
-use crate::run::folder::FieldRun;
 use crate::space::Real;
 use observed::{Observed, ObservedKind};
 use serde::Serialize;

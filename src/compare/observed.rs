@@ -11,8 +11,8 @@
 //! impacted (GIS exports leave those cells empty); run cells whose centre
 //! lies outside the extent are not covered and count in no metric.
 
-use super::outline::Outline;
 use crate::space::Real;
+use crate::terrain::outline::Outline;
 use crate::terrain::raster::Raster;
 use anyhow::bail;
 use serde::Serialize;

@@ -1,7 +1,7 @@
 //! A field case's hazard maps on the device (`shaders/hazard.wgsl`): the
 //! maxima of depth, speed, energy density and pressure and the arrival
 //! time of each cell of the map's grid, taken after every step on the
-//! device (`report::hazard`'s definitions, cell by cell), so that the
+//! device (`hazard`'s definitions, cell by cell), so that the
 //! soil need not come back every step; the maps come back for outputs,
 //! checkpoints and the end. Each cell gathers its particles in the order
 //! of the cell list, where the CPU adds them in its own order: the maps
@@ -9,9 +9,10 @@
 
 use super::rates::DeviceSoil;
 use super::{Gpu, Passes, source};
-use crate::report::hazard::{HazardMaps, Snapshot};
+use crate::hazard::{HazardMaps, Snapshot};
+use crate::particles::ERODIBLE;
 use crate::scene::Map;
-use crate::simulation::{ERODIBLE, Simulation};
+use crate::simulation::Simulation;
 use crate::space::Real;
 
 /// The map's constants as the shader reads them (`Hazard` of

@@ -261,7 +261,7 @@ impl<const D: usize> DeviceRates<D> {
         walls: &Walls<D>,
         (n, friction, period): (usize, bool, Option<Real>),
     ) -> Result<Self, String> {
-        let pairs = MaterialPairs::of::<D>(model);
+        let pairs = model.material_pairs();
         let src = source::<D>(include_str!("shaders/rates.wgsl"));
         let support = model.kernel.support();
         let constants = Constants::of(model, &pairs, walls, friction);
@@ -295,7 +295,7 @@ impl<const D: usize> DeviceRates<D> {
 
     /// The materials' pair constants again (a stage has changed a material).
     pub(crate) fn set_materials(&self, gpu: &Gpu, model: &Model<'_, D>) {
-        gpu.write(&self.pairs, &pair_table(&MaterialPairs::of::<D>(model)));
+        gpu.write(&self.pairs, &pair_table(&model.material_pairs()));
         gpu.write(&self.rheology, &rheology_table(model.materials));
     }
 

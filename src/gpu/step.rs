@@ -15,11 +15,11 @@ use super::entrainment::DeviceEntrainment;
 use super::hazard::DeviceHazard;
 use super::rates::{DeviceRates, DeviceSoil, DeviceState};
 use super::{Gpu, Passes, source};
-use crate::boundary::FrictionLaw;
-use crate::boundary::contact::Catch;
+use crate::contact::Catch;
+use crate::friction_law::FrictionLaw;
+use crate::hazard::HazardMaps;
 use crate::integrator::{self, Diverged, Integrator, Parameters};
 use crate::material::{DpFit, DruckerPrager};
-use crate::report::hazard::HazardMaps;
 use crate::simulation::Simulation;
 use crate::space::{Real, Vector};
 

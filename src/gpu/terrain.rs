@@ -11,8 +11,8 @@
 //! exhaustive match: a new kind does not compile until the device has it.
 
 use super::step::law_code;
-use crate::boundary::FrictionLaw;
 use crate::boundary::friction::BedShare;
+use crate::friction_law::FrictionLaw;
 use crate::scene::Site;
 use crate::space::Real;
 use crate::terrain::bed::{Bed, ErodibleDepth, Ground, Thickness};

@@ -11,7 +11,7 @@ pub mod mu_i;
 
 pub use mu_i::{MuI, MuIParams};
 
-use crate::boundary::FrictionLaw;
+use crate::friction_law::FrictionLaw;
 use crate::space::{Real, Tensor3};
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
@@ -104,7 +104,7 @@ pub struct MaterialParams {
     #[serde(default)]
     pub mu_i: Option<MuIParams>,
     /// A velocity-weakening internal friction: at each particle `tan phi =
-    /// (1 - r_u) mu(|v|)` by this law (`boundary::FrictionLaw`, r_u its
+    /// (1 - r_u) mu(|v|)` by this law (`friction_law::FrictionLaw`, r_u its
     /// pore pressure ratio: the cone of the effective pressure `(1 - r_u) p`
     /// of a cohesionless material), the particle's speed standing for the
     /// sliding speed; `friction_angle` then sets only the initial stress's

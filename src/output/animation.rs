@@ -1,5 +1,5 @@
 //! The animation of a run, `animation.gif`, drawn from its frames on disk
-//! (`run::frames`), so that a run at its end and `talus animate` on any
+//! (`output::frames`), so that a run at its end and `talus animate` on any
 //! finished folder make it the same way. A 3D field run on a DEM is seen
 //! from above:
 //! the flow depth (or speed, or plastic strain) of the cells it covers over
@@ -20,10 +20,10 @@ use super::plot::{
     titled_picture,
 };
 use crate::case::{Case, FrameFormat, Setup};
+use crate::folder::read_case;
+use crate::hazard::footprint;
 use crate::measure;
-use crate::report::hazard::footprint;
-use crate::run::folder::read_case;
-use crate::run::frames::{self, Frame};
+use crate::output::frames::{self, Frame};
 use crate::space::{Real, Vector};
 use crate::terrain::raster::Raster;
 use anyhow::{Context, bail};

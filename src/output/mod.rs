@@ -5,6 +5,7 @@
 
 pub mod animation;
 pub mod csv;
+pub mod frames;
 pub mod plot;
 pub mod vtk;
 

@@ -2,11 +2,14 @@
 //! step, and at the end their rasters and pictures with the field's headline
 //! numbers (runout, H/L, areas, volumes, time to rest, gauges).
 
-use super::hazard::{self, FieldResults, HazardMaps, Snapshot};
+use crate::hazard::{FieldResults, HazardMaps, Snapshot};
 use crate::output::csv::SeriesRow;
+use crate::output::plot;
+use crate::scene::Map;
 use crate::scene::Site;
 use crate::simulation::Simulation;
 use crate::space::Real;
+use crate::terrain::raster::Raster;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -83,7 +86,7 @@ impl FieldReport {
             }
         };
         let erosion = erosion.as_deref();
-        hazard::write::<D>(
+        write_maps::<D>(
             out,
             &case.name,
             &site.map,
@@ -125,4 +128,123 @@ fn ground<const D: usize>(sim: &Simulation<D>, site: &Site<D>) -> Snapshot {
     Snapshot::of(&site.map.ground, &sim.soil, dx, &sim.densities(), |i| {
         !sim.in_flow(i)
     })
+}
+
+/// A map's file stem, title and unit.
+type MapName = (&'static str, &'static str, &'static str);
+
+/// The hazard maps' files.
+const MAPS: [MapName; 7] = [
+    ("deposit_thickness", "final deposit thickness", "m"),
+    ("max_depth", "maximum flow depth", "m"),
+    ("max_speed", "maximum speed", "m/s"),
+    ("max_energy", "maximum kinetic-energy density", "J/m2"),
+    ("max_pressure", "maximum dynamic pressure rho |v|^2", "kPa"),
+    ("arrival_time", "arrival time", "s"),
+    ("release_thickness", "release thickness at t = 0", "m"),
+];
+
+/// The map of what the flow took from an erodible layer.
+const EROSION: MapName = ("erosion_depth", "erosion depth (entrained)", "m");
+
+/// Writes every map as a raster on the terrain's grid (in its format and
+/// georeference; in 2D as `hazard.csv` along x) and as a PNG over a
+/// hillshade. Cells the flow never reached hold no data; `release` is the
+/// depth at t = 0 (the release thickness, which `talus compare` subtracts
+/// from the deposit for a DEM of difference).
+fn write_maps<const D: usize>(
+    dir: &Path,
+    case_name: &str,
+    map: &Map,
+    maps: &HazardMaps,
+    deposit: &Snapshot,
+    (release, erosion): (&[Real], Option<&[Real]>),
+) -> anyhow::Result<()> {
+    let reached = |k: usize| maps.max_depth[k] > maps.threshold;
+    let masked = |values: &[Real]| -> Vec<Real> {
+        (0..values.len())
+            .map(|k| if reached(k) { values[k] } else { Real::NAN })
+            .collect()
+    };
+    let thicker = |depth: &[Real]| -> Vec<Real> {
+        depth
+            .iter()
+            .map(|&d| if d > maps.threshold { d } else { Real::NAN })
+            .collect()
+    };
+    let layers = [
+        thicker(&deposit.depth),
+        masked(&maps.max_depth),
+        masked(&maps.max_speed),
+        masked(&maps.max_energy),
+        masked(
+            &maps
+                .max_pressure
+                .iter()
+                .map(|p| 1e-3 * p)
+                .collect::<Vec<_>>(),
+        ),
+        maps.arrival.clone(),
+        thicker(release),
+    ];
+    let mut layers: Vec<_> = MAPS.iter().zip(layers).collect();
+    if let Some(erosion) = erosion {
+        // Every cell something was taken from (one particle is a depth of
+        // dx^D over the cell's area), the threshold being the flow's.
+        let taken = erosion
+            .iter()
+            .map(|&d| if d > 1e-9 { d } else { Real::NAN });
+        layers.push((&EROSION, taken.collect()));
+    }
+    if D == 2 {
+        return write_profile_csv(&dir.join("hazard.csv"), &map.ground, &layers);
+    }
+    for ((stem, title, unit), values) in &layers {
+        let raster = Raster {
+            values: values.clone(),
+            ..map.ground.clone()
+        };
+        let file = dir.join(format!("{stem}.{}", map.extension));
+        raster
+            .write(&file)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
+        let png = dir.join(format!("{stem}.png"));
+        plot::write_map_png(
+            &png,
+            &format!("{case_name}: {title}"),
+            &map.ground,
+            values,
+            (unit, None),
+        )
+        .map_err(|e| anyhow::anyhow!("{}: {e}", png.display()))?;
+    }
+    Ok(())
+}
+
+/// The 2D maps, one row per cell along x.
+fn write_profile_csv(
+    path: &Path,
+    ground: &Raster,
+    layers: &[(&MapName, Vec<Real>)],
+) -> anyhow::Result<()> {
+    crate::files::atomic_write(path, |w| {
+        let names: Vec<&str> = layers.iter().map(|(m, _)| m.0).collect();
+        writeln!(w, "x,ground,{}", names.join(","))?;
+        for col in 0..ground.ncols {
+            let (x, _) = ground.centre(0, col);
+            let values: Vec<String> = layers
+                .iter()
+                .map(|(_, l)| {
+                    if l[col].is_finite() {
+                        format!("{:e}", l[col])
+                    } else {
+                        String::new()
+                    }
+                })
+                .collect();
+            writeln!(w, "{x:e},{:e},{}", ground.values[col], values.join(","))?;
+        }
+        Ok(())
+    })
+    .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }

@@ -4,16 +4,15 @@
 //! (`field`, on the maps of `hazard`).
 
 pub mod field;
-pub mod hazard;
 pub mod page;
 pub mod tank;
 
+use crate::hazard::{FieldResults, HazardMaps};
 use crate::measure::{Headline, Profile};
 use crate::output::csv::SeriesRow;
 use crate::simulation::Simulation;
 use crate::space::Real;
 use field::FieldReport;
-use hazard::{FieldResults, HazardMaps};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use tank::{TankReport, TimedProfile};

@@ -8,12 +8,11 @@
 //! (`assets/report/`), HTML-escaped by the template engine.
 
 use crate::case::Case;
+use crate::folder::{flatten, read_case};
 use crate::output::animation;
+use crate::output::frames::series_column;
 use crate::output::plot::{Line, write_lines_png};
-use crate::run::folder::read_case;
-use crate::run::frames::series_column;
 use crate::space::Real;
-use crate::sweep::{Sweep, table::flatten};
 use anyhow::Context;
 use base64::Engine;
 use minijinja::Environment;
@@ -143,7 +142,8 @@ fn cell_text(v: &Value) -> (String, String) {
 }
 
 #[derive(Serialize)]
-struct Figure {
+/// A picture of the page, embedded.
+pub(crate) struct Figure {
     file: String,
     caption: String,
     /// A data URI.
@@ -209,7 +209,7 @@ fn write_embedding(w: &mut dyn Write, html: &str) -> std::io::Result<()> {
     w.write_all(rest.as_bytes())
 }
 
-fn figure(dir: &Path, file: &str, caption: &str) -> anyhow::Result<Option<Figure>> {
+pub(crate) fn figure(dir: &Path, file: &str, caption: &str) -> anyhow::Result<Option<Figure>> {
     Ok(embed(&dir.join(file))?.map(|src| Figure {
         file: file.into(),
         caption: caption.into(),
@@ -243,7 +243,7 @@ const FIGURES: &[(&str, &str)] = &[
     ),
 ];
 
-fn environment() -> Environment<'static> {
+pub(crate) fn environment() -> Environment<'static> {
     let mut env = Environment::new();
     for (name, text) in [
         ("base.html", include_str!("../../assets/report/base.html")),
@@ -256,15 +256,16 @@ fn environment() -> Environment<'static> {
     env
 }
 
-/// Writes `dir/report.html` for the run or sweep folder `dir`.
+/// Writes `dir/report.html` for the run folder `dir`.
 pub fn write(dir: &Path) -> anyhow::Result<PathBuf> {
-    let html = if dir.join("sweep.json").is_file() {
-        sweep_page(dir)?
-    } else {
-        run_page(dir)?
-    };
+    let html = run_page(dir)?;
+    write_page(dir, &html)
+}
+
+/// Writes the page `html` as `dir/report.html`, its images embedded.
+pub(crate) fn write_page(dir: &Path, html: &str) -> anyhow::Result<PathBuf> {
     let path = dir.join(FILE);
-    crate::files::atomic_write(&path, |w| write_embedding(w, &html))?;
+    crate::files::atomic_write(&path, |w| write_embedding(w, html))?;
     Ok(path)
 }
 
@@ -366,7 +367,7 @@ fn run_page(dir: &Path) -> anyhow::Result<String> {
 }
 
 /// The files in `dir` named `prefix*suffix`, sorted.
-fn files_like(dir: &Path, prefix: &str, suffix: &str) -> anyhow::Result<Vec<String>> {
+pub(crate) fn files_like(dir: &Path, prefix: &str, suffix: &str) -> anyhow::Result<Vec<String>> {
     let mut names: Vec<String> = std::fs::read_dir(dir)
         .with_context(|| format!("cannot read {}", dir.display()))?
         .filter_map(|e| e.ok()?.file_name().into_string().ok())
@@ -466,78 +467,8 @@ fn comparison(dir: &Path) -> anyhow::Result<Option<Value>> {
     })))
 }
 
-fn sweep_page(dir: &Path) -> anyhow::Result<String> {
-    let plan = Sweep::read(dir)?;
-    let csv = dir.join("sweep.csv");
-    let text = std::fs::read_to_string(&csv)
-        .with_context(|| format!("{}: cannot read (collect the sweep first)", csv.display()))?;
-    let mut lines = text.lines().map(split_csv);
-    let header = lines.next().unwrap_or_default();
-    let rank = header.iter().position(|h| h == "rank");
-    let mut rows: Vec<Vec<String>> = lines.collect();
-    // Ranked members first, by rank; the others after, in the plan's order.
-    rows.sort_by_key(|r| {
-        rank.and_then(|k| r.get(k)?.parse::<usize>().ok())
-            .unwrap_or(usize::MAX)
-    });
-    let members: Vec<Value> = rows
-        .into_iter()
-        .map(|cells| {
-            let report = format!("{}/{FILE}", cells[0]);
-            let cells: Vec<String> = cells
-                .iter()
-                .map(|c| c.parse::<Real>().map(shown).unwrap_or_else(|_| c.clone()))
-                .collect();
-            serde_json::json!({
-                "cells": cells,
-                "report": dir.join(&report).is_file().then_some(report),
-            })
-        })
-        .collect();
-    let mut figures = Vec::new();
-    figures.extend(figure(
-        dir,
-        "sweep.png",
-        "each metric against each varied key",
-    )?);
-    let ensemble = dir.join("ensemble");
-    if ensemble.is_dir() {
-        let mut names = files_like(&ensemble, "impact_probability", ".png")?;
-        names.extend(
-            files_like(&ensemble, "", ".png")?
-                .into_iter()
-                .filter(|n| !n.starts_with("impact_probability")),
-        );
-        for n in names {
-            figures.extend(figure(
-                dir,
-                &format!("ensemble/{n}"),
-                "ensemble map over the members",
-            )?);
-        }
-    }
-    let score = header
-        .iter()
-        .find_map(|h| h.strip_prefix("score:"))
-        .map(str::to_string);
-    let html = environment()
-        .get_template("sweep.html")?
-        .render(minijinja::Value::from(minijinja::value::Serde(
-            serde_json::json!({
-                "version": env!("CARGO_PKG_VERSION"),
-                "name": plan.case.file_stem().map(|s| s.to_string_lossy().into_owned()),
-                "keys": plan.keys,
-                "score": score,
-                "header": header,
-                "members": members,
-                "figures": figures,
-            }),
-        )))?;
-    Ok(html)
-}
-
 /// The cells of a CSV line (quotes as `sweep.csv` writes them).
-fn split_csv(line: &str) -> Vec<String> {
+pub(crate) fn split_csv(line: &str) -> Vec<String> {
     let (mut cells, mut cell, mut quoted) = (Vec::new(), String::new(), false);
     let mut chars = line.chars().peekable();
     while let Some(c) = chars.next() {

@@ -3,8 +3,6 @@
 //! is the `report`'s; `summary` and `checkpoint` are the run's own files.
 
 pub mod checkpoint;
-pub mod folder;
-pub mod frames;
 pub mod summary;
 
 use crate::case::{Case, FrameFormat};
@@ -13,7 +11,7 @@ use crate::gpu::Gpu;
 use crate::gpu::step::DeviceIntegrator;
 use crate::integrator::{self, Diverged, Integrator};
 use crate::output::csv::{SeriesRow, write_particles, write_series};
-use crate::output::{animation, boundary_rows, rows, soil_rows, vtk};
+use crate::output::{animation, boundary_rows, frames, rows, soil_rows, vtk};
 use crate::report::{Report, Results, page};
 use crate::scene::Scene;
 use crate::simulation::Simulation;
@@ -452,7 +450,7 @@ impl<'a, const D: usize> Runner<'a, D> {
             steps: sim.steps,
             simulated_time_s: sim.time,
             wall_seconds: wall,
-            peak_resident_bytes: crate::bench::peak_rss(),
+            peak_resident_bytes: peak_rss(),
             particle_steps_per_second: sim.soil.len() as Real * sim.steps as Real / wall.max(1e-9),
             threads: rayon::current_num_threads(),
             device: self.stepper.name(),
@@ -490,4 +488,22 @@ fn progress_bar(end: Real, quiet: bool) -> ProgressBar {
 pub fn default_out(case: &Case, out: Option<&Path>) -> PathBuf {
     out.map(Path::to_path_buf)
         .unwrap_or_else(|| PathBuf::from("out").join(&case.name))
+}
+
+/// Resets the kernel's peak-RSS mark of this process (Linux; a no-op elsewhere).
+pub fn reset_peak_rss() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
+/// Peak resident set size in bytes (Linux `VmHWM`; 0 where unknown).
+pub fn peak_rss() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
+        })
+        .map(|kib| kib * 1024)
+        .unwrap_or(0)
 }

@@ -2,8 +2,8 @@
 
 use crate::case::Case;
 use crate::files::atomic_write;
+use crate::hazard::FieldResults;
 use crate::measure::{Headline, Profile};
-use crate::report::hazard::FieldResults;
 use crate::report::tank::TimedProfile;
 use crate::space::Real;
 use crate::stages::AppliedStage;

@@ -6,8 +6,8 @@
 use super::{Scene, initial_stress};
 use crate::boundary::Walls;
 use crate::case::{Case, Column, Domain};
+use crate::particles::ERODIBLE;
 use crate::particles::Soil;
-use crate::simulation::ERODIBLE;
 use crate::space::{Real, Vector, indices};
 
 /// Builds the scene of a tank case.

@@ -6,8 +6,8 @@
 //! never reached the cell; the percentiles interpolate linearly between
 //! order statistics, as numpy's default). Written as rasters in the DEM's format with PNG maps.
 
+use crate::folder::FieldRun;
 use crate::output::plot;
-use crate::run::folder::FieldRun;
 use crate::space::Real;
 use crate::terrain::raster::Raster;
 use std::path::Path;

@@ -12,13 +12,15 @@
 //! `collect` gathers whatever they wrote.
 
 pub mod ensemble;
+pub mod page;
 pub mod table;
 pub mod vary;
 
 use crate::case::Case;
 use crate::compare::observed::ObservedKind;
 use crate::files::atomic_write;
-use crate::report::page;
+use crate::folder::flatten;
+use crate::report::page as run_page;
 use crate::run::Device;
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -264,7 +266,7 @@ pub enum Progress {
 
 /// The state of the member run folder `dir`.
 pub fn progress(dir: &Path) -> Progress {
-    let status = crate::run::folder::read_summary(dir)
+    let status = crate::folder::read_summary(dir)
         .ok()
         .and_then(|s| s["status"].as_str().map(str::to_string));
     match status.as_deref() {
@@ -393,7 +395,7 @@ pub fn collect(
     let mut field_runs = Vec::new();
     for m in &plan.members {
         let folder = dir.join(&m.name);
-        let summary = crate::run::folder::read_summary(&folder).ok();
+        let summary = crate::folder::read_summary(&folder).ok();
         let status = summary
             .as_ref()
             .and_then(|s| s["status"].as_str())
@@ -402,10 +404,10 @@ pub fn collect(
         let mut metrics = Vec::new();
         if let Some(s) = &summary {
             for key in ["steps", "simulated_time_s", "wall_seconds"] {
-                table::flatten(key, &s[key], &mut metrics);
+                flatten(key, &s[key], &mut metrics);
             }
-            table::flatten("", &s["headline"], &mut metrics);
-            table::flatten("", &s["field"], &mut metrics);
+            flatten("", &s["headline"], &mut metrics);
+            flatten("", &s["field"], &mut metrics);
         }
         let field_3d = summary
             .as_ref()
@@ -421,13 +423,13 @@ pub fn collect(
                     &folder,
                 )
                 .with_context(|| format!("member {}", m.name))?;
-                table::flatten("compare", &serde_json::to_value(&c)?, &mut metrics);
+                flatten("compare", &serde_json::to_value(&c)?, &mut metrics);
                 // The member's page shows its comparison.
-                if folder.join(page::FILE).is_file() {
-                    page::write(&folder).with_context(|| format!("member {}", m.name))?;
+                if folder.join(run_page::FILE).is_file() {
+                    run_page::write(&folder).with_context(|| format!("member {}", m.name))?;
                 }
             }
-            field_runs.push(crate::run::folder::FieldRun::read(&folder, None)?);
+            field_runs.push(crate::folder::FieldRun::read(&folder, None)?);
         }
         rows.push(table::Row {
             name: m.name.clone(),

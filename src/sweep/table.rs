@@ -5,7 +5,6 @@
 use crate::files::atomic_write;
 use crate::space::Real;
 use plotters::prelude::*;
-use serde_json::Value;
 use std::path::Path;
 
 /// One member's row.
@@ -26,34 +25,6 @@ impl Row {
             .find(|(c, _)| c == column)
             .map(|m| m.1)
             .filter(|v| v.is_finite())
-    }
-}
-
-/// Every number in `v` with its dotted path after `prefix` (arrays of
-/// named objects by their name, other arrays left out).
-pub fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, Real)>) {
-    let join = |k: &str| {
-        if prefix.is_empty() {
-            k.to_string()
-        } else {
-            format!("{prefix}.{k}")
-        }
-    };
-    match v {
-        Value::Number(n) => out.push((prefix.to_string(), n.as_f64().unwrap_or(Real::NAN))),
-        Value::Object(map) => {
-            for (k, x) in map {
-                flatten(&join(k), x, out);
-            }
-        }
-        Value::Array(items) => {
-            for x in items {
-                if let Some(name) = x["name"].as_str() {
-                    flatten(&join(name), x, out);
-                }
-            }
-        }
-        _ => {}
     }
 }
 
@@ -311,21 +282,5 @@ mod tests {
         );
         assert_eq!(parse_score("runout_m:max").unwrap().1, Goal::Max);
         assert!(parse_score("runout_m:best").is_err());
-    }
-
-    #[test]
-    fn flatten_names_nested_numbers() {
-        let v: Value =
-            serde_json::json!({"a": 1.5, "b": {"c": 2}, "g": [{"name": "x", "d": 3}], "s": "no"});
-        let mut out = Vec::new();
-        flatten("", &v, &mut out);
-        assert_eq!(
-            out,
-            vec![
-                ("a".into(), 1.5),
-                ("b.c".into(), 2.0),
-                ("g.x.d".into(), 3.0)
-            ]
-        );
     }
 }

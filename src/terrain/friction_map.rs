@@ -9,25 +9,13 @@
 //! takes 64 MB, not 640), so a step looks a particle's law up by its cell
 //! (no cost without maps: the integrator then keeps the case's law).
 
-use crate::boundary::FrictionLaw;
-use crate::compare::outline::Outline;
+use crate::case::site::FrictionZone;
+use crate::friction_law::FrictionLaw;
 use crate::space::{Real, Vector};
+use crate::terrain::outline::Outline;
 use crate::terrain::raster::Raster;
-use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
 use std::path::PathBuf;
-
-/// A polygon with values of basal parameters inside it
-/// (`[[boundary.friction_zones]]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct FrictionZone {
-    /// GeoJSON (`.geojson`, `.json`) or a CSV of `x,y` vertices, in the
-    /// DEM's map coordinates.
-    pub polygon: PathBuf,
-    /// Parameter name to value, e.g. `mu = 0.3`.
-    #[serde(flatten)]
-    pub values: BTreeMap<String, Real>,
-}
 
 /// The basal law of every DEM cell.
 #[derive(Clone, Debug)]

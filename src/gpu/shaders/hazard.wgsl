@@ -1,6 +1,6 @@
 // A field case's hazard maps on the device (gpu::hazard): after each step,
 // each cell of the map's grid gathers the flow's particles whose footprint
-// overlaps it (report::hazard::Snapshot::of, footprint) and takes the
+// overlaps it (hazard::Snapshot::of, footprint) and takes the
 // maxima and the arrival (HazardMaps::update). Its candidates come from
 // the soil's cell list of the step's half step, one cell wider each way
 // (a particle moves far less than a cell in half a step).

@@ -1,8 +1,8 @@
 // The time step on the device (gpu::step): the stable time step's
 // reduction, the midpoint scheme's two sub-steps with the Drucker-Prager
 // stress update and basal friction (integrator::advance), the tank's
-// contact (boundary::contact::tank) or a field's terrain contact
-// (boundary::contact::terrain) and the check of the new state
+// contact (contact::tank) or a field's terrain contact
+// (contact::terrain) and the check of the new state
 // (integrator::Integrator::check). State A is the step's start y_n, state
 // B the half step, then the next step.
 
@@ -560,7 +560,7 @@ fn full_step(@builtin(global_invocation_id) id: vec3<u32>) {
 }
 
 // A particle more than half a spacing through a tank wall put back at that
-// depth and caught by the wall's rule (boundary::contact::tank).
+// depth and caught by the wall's rule (contact::tank).
 @compute @workgroup_size(WORKGROUP)
 fn tank_contact(@builtin(global_invocation_id) id: vec3<u32>) {
     let i = id.x;
@@ -610,7 +610,7 @@ fn tank_contact(@builtin(global_invocation_id) id: vec3<u32>) {
 
 // A particle more than half a spacing under the terrain's bed put back at
 // that depth, its velocity into the ground taken out and, with a basal
-// law, the Coulomb impulse that goes with it (boundary::contact::terrain).
+// law, the Coulomb impulse that goes with it (contact::terrain).
 @compute @workgroup_size(WORKGROUP)
 fn terrain_contact(@builtin(global_invocation_id) id: vec3<u32>) {
     let i = id.x;

@@ -7,6 +7,7 @@
 use crate::space::Real;
 use crate::terrain::raster::Raster;
 use anyhow::{Context, bail};
+use serde_json::Value;
 use std::path::{Path, PathBuf};
 
 /// The hazard maps of a 3D field run, each on the DEM's grid, with zero
@@ -166,4 +167,53 @@ fn triple(v: &serde_json::Value) -> Option<[Real; 3]> {
         a.get(1)?.as_f64()?,
         a.get(2)?.as_f64()?,
     ])
+}
+
+/// Every number in `v` with its dotted path after `prefix` (arrays of
+/// named objects by their name, other arrays left out).
+pub fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, Real)>) {
+    let join = |k: &str| {
+        if prefix.is_empty() {
+            k.to_string()
+        } else {
+            format!("{prefix}.{k}")
+        }
+    };
+    match v {
+        Value::Number(n) => out.push((prefix.to_string(), n.as_f64().unwrap_or(Real::NAN))),
+        Value::Object(map) => {
+            for (k, x) in map {
+                flatten(&join(k), x, out);
+            }
+        }
+        Value::Array(items) => {
+            for x in items {
+                if let Some(name) = x["name"].as_str() {
+                    flatten(&join(name), x, out);
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flatten_names_nested_numbers() {
+        let v: Value =
+            serde_json::json!({"a": 1.5, "b": {"c": 2}, "g": [{"name": "x", "d": 3}], "s": "no"});
+        let mut out = Vec::new();
+        flatten("", &v, &mut out);
+        assert_eq!(
+            out,
+            vec![
+                ("a".into(), 1.5),
+                ("b.c".into(), 2.0),
+                ("g.x.d".into(), 3.0)
+            ]
+        );
+    }
 }

@@ -6,7 +6,7 @@
 //! which do not move, are written once beside them (`frames/boundary.vtu`
 //! or `.csv`, `boundary`); frames of runs before that hold both.
 
-use crate::output::csv::PARTICLE_HEADER;
+use super::csv::PARTICLE_HEADER;
 use crate::space::Real;
 use anyhow::{Context, bail};
 use std::path::{Path, PathBuf};

@@ -14,7 +14,8 @@
 //! flow never reaches that depth (its lowest particles rest half a spacing
 //! or more above the top boundary layer).
 
-use super::{FrictionLaw, WallCondition};
+use crate::boundary::WallCondition;
+use crate::friction_law::FrictionLaw;
 use crate::particles::State;
 use crate::space::{Real, Vector};
 use crate::terrain::bed::Bed;
