@@ -13,21 +13,21 @@
 //! reaches. The `shuffled` cases also store the particles in random order
 //! (a flow that has mixed), with and without the reordering by cell.
 
-use crate::case::{Case, Setup};
-use crate::files::atomic_write;
-use crate::gpu::Gpu;
-use crate::gpu::step::DeviceIntegrator;
-use crate::integrator::Integrator;
 use crate::report::Report;
 use crate::run::{self, Device};
-use crate::scene::Scene;
-use crate::simulation::Simulation;
-use crate::space::{InDimension, Real, dispatch};
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
 use std::io::IsTerminal;
 use std::path::Path;
 use std::time::Instant;
+use talus_gpu::Gpu;
+use talus_gpu::step::DeviceIntegrator;
+use talus_sim::case::{Case, Setup};
+use talus_sim::integrator::Integrator;
+use talus_sim::scene::Scene;
+use talus_sim::simulation::Simulation;
+use talus_solver::files::atomic_write;
+use talus_solver::space::{InDimension, Real, dispatch};
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Row {

@@ -4,11 +4,11 @@
 //! folder written by any earlier `talus run` (or moved off a cluster) can be
 //! compared.
 
-use crate::space::Real;
-use crate::terrain::raster::Raster;
 use anyhow::{Context, bail};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
+use talus_sim::terrain::raster::Raster;
+use talus_solver::space::Real;
 
 /// The hazard maps of a 3D field run, each on the DEM's grid, with zero
 /// (not no data) where the flow never was.
@@ -51,7 +51,7 @@ pub fn read_summary(dir: &Path) -> anyhow::Result<serde_json::Value> {
 }
 
 /// Reads `DIR/summary.json` and the case it ran (its `settings`).
-pub fn read_case(dir: &Path) -> anyhow::Result<(serde_json::Value, crate::case::Case)> {
+pub fn read_case(dir: &Path) -> anyhow::Result<(serde_json::Value, talus_sim::case::Case)> {
     let summary = read_summary(dir)?;
     let case = serde_json::from_value(summary["settings"].clone()).with_context(|| {
         format!(

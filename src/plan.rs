@@ -4,17 +4,17 @@
 //! the memory a run takes, measured (`run_outputs`); nothing is written
 //! into the case's folders.
 
-use crate::case::Case;
-use crate::case::FrameFormat;
-use crate::integrator::Integrator;
 use crate::output::{soil_rows, vtk};
-use crate::particles::ERODIBLE;
 use crate::report::Report;
-use crate::scene::Scene;
-use crate::simulation::Simulation;
-use crate::space::{InDimension, Real, Vector, dispatch};
 use std::fmt;
 use std::time::Instant;
+use talus_sim::case::Case;
+use talus_sim::case::FrameFormat;
+use talus_sim::integrator::Integrator;
+use talus_sim::scene::Scene;
+use talus_sim::simulation::Simulation;
+use talus_solver::particles::ERODIBLE;
+use talus_solver::space::{InDimension, Real, Vector, dispatch};
 
 /// A case's plan: what it would run.
 pub struct Plan {

@@ -9,19 +9,19 @@
 //! the case's own (the paper's) dx and the study at twice it, since halving the
 //! paper's spacing costs eight times as much (2dx vs dx).
 
-use crate::case::Case;
-use crate::files::atomic_write;
-use crate::measure;
 use crate::output::plot::{profile_points, write_profiles_png};
 use crate::run::summary::{Status, Summary};
 use crate::run::{self, RunOptions};
-use crate::space::Real;
 use anyhow::Context;
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
+use talus_sim::case::Case;
+use talus_solver::files::atomic_write;
+use talus_solver::measure;
+use talus_solver::space::Real;
 
 /// The mu(I) constants used for every material of the suite: glass beads of
 /// Jop, Forterre & Pouliquen (2006), mu_2 = tan(32.76 deg) = 0.64, I0 = 0.279;

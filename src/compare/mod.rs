@@ -26,10 +26,10 @@ pub mod observed;
 
 use crate::folder::FieldRun;
 use crate::output::plot::{self, Outcome};
-use crate::space::Real;
 use observed::{Observed, ObservedKind};
 use serde::Serialize;
 use std::path::Path;
+use talus_solver::space::Real;
 
 /// A simulated and an observed value and the simulated one's error.
 #[derive(Clone, Debug, Serialize)]
@@ -364,7 +364,7 @@ pub fn compare_folder(
     std::fs::create_dir_all(out).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
     let json = out.join("compare.json");
     let text = serde_json::to_string_pretty(&c).expect("comparison serialises");
-    crate::files::atomic_write(&json, |w| w.write_all(text.as_bytes()))?;
+    talus_solver::files::atomic_write(&json, |w| w.write_all(text.as_bytes()))?;
     let depth: Vec<Real> = simulated(&run, kind)
         .depth
         .iter()

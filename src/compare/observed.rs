@@ -11,12 +11,12 @@
 //! impacted (GIS exports leave those cells empty); run cells whose centre
 //! lies outside the extent are not covered and count in no metric.
 
-use crate::space::Real;
-use crate::terrain::outline::Outline;
-use crate::terrain::raster::Raster;
 use anyhow::bail;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
+use talus_sim::terrain::outline::Outline;
+use talus_sim::terrain::raster::Raster;
+use talus_solver::space::Real;
 
 /// What an observation file holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]

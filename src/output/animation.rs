@@ -19,19 +19,19 @@ use super::plot::{
     Area, colour_bar, draw_crosses, hillshade, legend, map_panel, map_size, plain_axes, sequential,
     titled_picture,
 };
-use crate::case::{Case, FrameFormat, Setup};
 use crate::folder::read_case;
-use crate::hazard::footprint;
-use crate::measure;
 use crate::output::frames::{self, Frame};
-use crate::space::{Real, Vector};
-use crate::terrain::raster::Raster;
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use plotters::prelude::*;
 use std::fs::File;
 use std::io::{BufWriter, IsTerminal};
 use std::path::{Path, PathBuf};
+use talus_sim::case::{Case, FrameFormat, Setup};
+use talus_sim::hazard::footprint;
+use talus_sim::terrain::raster::Raster;
+use talus_solver::measure;
+use talus_solver::space::{Real, Vector};
 
 /// The animation's name in the run folder.
 pub const FILE: &str = "animation.gif";

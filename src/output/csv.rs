@@ -2,11 +2,11 @@
 //! `profiles.csv` and the velocity fields `field_<t>.csv`.
 
 use super::Row;
-use crate::files::atomic_write;
-use crate::measure::{Profile, VelocityField};
-use crate::space::Real;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+use talus_solver::files::atomic_write;
+use talus_solver::measure::{Profile, VelocityField};
+use talus_solver::space::Real;
 
 /// The header of `final.csv` (DESIGN.md).
 pub const PARTICLE_HEADER: &str = "x,y,z,vx,vy,vz,rho,p,sxx,syy,szz,sxy,sxz,syz,adps,material,kind";

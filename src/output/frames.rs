@@ -7,9 +7,9 @@
 //! or `.csv`, `boundary`); frames of runs before that hold both.
 
 use super::csv::PARTICLE_HEADER;
-use crate::space::Real;
 use anyhow::{Context, bail};
 use std::path::{Path, PathBuf};
+use talus_solver::space::Real;
 
 /// The particles of one frame, soil first, then boundary.
 pub struct Frame {

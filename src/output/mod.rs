@@ -9,8 +9,8 @@ pub mod frames;
 pub mod plot;
 pub mod vtk;
 
-use crate::particles::Soil;
-use crate::space::{Real, Tensor3, Vector};
+use talus_solver::particles::Soil;
+use talus_solver::space::{Real, Tensor3, Vector};
 
 /// The physical (x, y, z) of a simulation vector: in 2D the plane is x-z and y = 0.
 pub fn xyz<const D: usize>(v: &Vector<D>) -> [Real; 3] {

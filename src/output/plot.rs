@@ -3,13 +3,13 @@
 //! the simulated free surface and unmoved region, the measured points),
 //! profiles of several times or runs, and maps of the velocity field.
 
-use crate::measure::{Profile, VelocityField};
-use crate::space::Real;
-use crate::terrain::raster::Raster;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
+use talus_sim::terrain::raster::Raster;
+use talus_solver::measure::{Profile, VelocityField};
+use talus_solver::space::Real;
 
 static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 

@@ -4,10 +4,10 @@
 //! writer is ten times slower (shared/CRATES.md).
 
 use super::Row;
-use crate::files::atomic_write;
-use crate::space::Real;
 use std::io::Write;
 use std::path::Path;
+use talus_solver::files::atomic_write;
+use talus_solver::space::Real;
 
 /// How one array's values of row k are written, little-endian.
 type Put = fn(usize, &Row, &mut dyn Write) -> std::io::Result<()>;

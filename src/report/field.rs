@@ -2,16 +2,16 @@
 //! step, and at the end their rasters and pictures with the field's headline
 //! numbers (runout, H/L, areas, volumes, time to rest, gauges).
 
-use crate::hazard::{FieldResults, HazardMaps, Snapshot};
 use crate::output::csv::SeriesRow;
 use crate::output::plot;
-use crate::scene::Map;
-use crate::scene::Site;
-use crate::simulation::Simulation;
-use crate::space::Real;
-use crate::terrain::raster::Raster;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+use talus_sim::hazard::{FieldResults, HazardMaps, Snapshot};
+use talus_sim::scene::Map;
+use talus_sim::scene::Site;
+use talus_sim::simulation::Simulation;
+use talus_sim::terrain::raster::Raster;
+use talus_solver::space::Real;
 
 /// What a field case has measured so far.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -227,7 +227,7 @@ fn write_profile_csv(
     ground: &Raster,
     layers: &[(&MapName, Vec<Real>)],
 ) -> anyhow::Result<()> {
-    crate::files::atomic_write(path, |w| {
+    talus_solver::files::atomic_write(path, |w| {
         let names: Vec<&str> = layers.iter().map(|(m, _)| m.0).collect();
         writeln!(w, "x,ground,{}", names.join(","))?;
         for col in 0..ground.ncols {

@@ -7,14 +7,14 @@ pub mod field;
 pub mod page;
 pub mod tank;
 
-use crate::hazard::{FieldResults, HazardMaps};
-use crate::measure::{Headline, Profile};
 use crate::output::csv::SeriesRow;
-use crate::simulation::Simulation;
-use crate::space::Real;
 use field::FieldReport;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+use talus_sim::hazard::{FieldResults, HazardMaps};
+use talus_sim::simulation::Simulation;
+use talus_solver::measure::{Headline, Profile};
+use talus_solver::space::Real;
 use tank::{TankReport, TimedProfile};
 
 /// The report of a run, by the kind of its case (kept in the checkpoint).

@@ -7,12 +7,10 @@
 //! browser with no network. The page is a minijinja template
 //! (`assets/report/`), HTML-escaped by the template engine.
 
-use crate::case::Case;
 use crate::folder::{flatten, read_case};
 use crate::output::animation;
 use crate::output::frames::series_column;
 use crate::output::plot::{Line, write_lines_png};
-use crate::space::Real;
 use anyhow::Context;
 use base64::Engine;
 use minijinja::Environment;
@@ -20,6 +18,8 @@ use serde::Serialize;
 use serde_json::Value;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use talus_sim::case::Case;
+use talus_solver::space::Real;
 
 /// The page's name in a run or sweep folder.
 pub const FILE: &str = "report.html";
@@ -265,7 +265,7 @@ pub fn write(dir: &Path) -> anyhow::Result<PathBuf> {
 /// Writes the page `html` as `dir/report.html`, its images embedded.
 pub(crate) fn write_page(dir: &Path, html: &str) -> anyhow::Result<PathBuf> {
     let path = dir.join(FILE);
-    crate::files::atomic_write(&path, |w| write_embedding(w, html))?;
+    talus_solver::files::atomic_write(&path, |w| write_embedding(w, html))?;
     Ok(path)
 }
 
@@ -389,7 +389,7 @@ fn series_figures(dir: &Path, case: &Case) -> anyhow::Result<Vec<Figure>> {
             .collect())
     };
     let energy_unit = if case.dimension == 2 { "J/m" } else { "J" };
-    let field = matches!(case.setup(), crate::case::Setup::Field { .. });
+    let field = matches!(case.setup(), talus_sim::case::Setup::Field { .. });
     let plots = [
         (
             "series_energy.png",

@@ -4,16 +4,16 @@
 //! the headline (front, thick front, height at the wall, errors against the
 //! measured reference) with `profile.png`.
 
-use crate::case::Setup;
-use crate::measure::{self, Headline, Profile, ReferenceErrors, VelocityField};
 use crate::output::csv::{write_field, write_profiles};
 use crate::output::plot::{
     ProfilePlot, profile_points, write_field_png, write_profile_png, write_profiles_png,
 };
-use crate::simulation::Simulation;
-use crate::space::Real;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use talus_sim::case::Setup;
+use talus_sim::simulation::Simulation;
+use talus_solver::measure::{self, Headline, Profile, ReferenceErrors, VelocityField};
+use talus_solver::space::Real;
 
 /// What a tank case has measured so far.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]

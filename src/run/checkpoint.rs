@@ -8,18 +8,18 @@
 //! Written atomically; read only when the checksum matches, so a damaged
 //! file is refused rather than resumed into different results.
 
-use crate::case::Case;
-use crate::entrainment::Entrainment;
-use crate::files::atomic_write;
-use crate::integrator::Resume;
 use crate::output::csv::SeriesRow;
-use crate::particles::Soil;
 use crate::report::Report;
-use crate::scene::Scene;
-use crate::simulation::Simulation;
-use crate::space::Real;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+use talus_sim::case::Case;
+use talus_sim::entrainment::Entrainment;
+use talus_sim::integrator::Resume;
+use talus_sim::scene::Scene;
+use talus_sim::simulation::Simulation;
+use talus_solver::files::atomic_write;
+use talus_solver::particles::Soil;
+use talus_solver::space::Real;
 
 const MAGIC: &[u8; 8] = b"TALUSCKC";
 pub const FILE: &str = "checkpoint.bin";

@@ -5,17 +5,9 @@
 pub mod checkpoint;
 pub mod summary;
 
-use crate::case::{Case, FrameFormat};
-use crate::files::lock_folder;
-use crate::gpu::Gpu;
-use crate::gpu::step::DeviceIntegrator;
-use crate::integrator::{self, Diverged, Integrator};
 use crate::output::csv::{SeriesRow, write_particles, write_series};
 use crate::output::{animation, boundary_rows, frames, rows, soil_rows, vtk};
 use crate::report::{Report, Results, page};
-use crate::scene::Scene;
-use crate::simulation::Simulation;
-use crate::space::{InDimension, Real, dispatch};
 use anyhow::Context;
 use checkpoint::Checkpoint;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -24,6 +16,14 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 use summary::{Particles, Status, Summary};
+use talus_gpu::Gpu;
+use talus_gpu::step::DeviceIntegrator;
+use talus_sim::case::{Case, FrameFormat};
+use talus_sim::integrator::{self, Diverged, Integrator};
+use talus_sim::scene::Scene;
+use talus_sim::simulation::Simulation;
+use talus_solver::files::lock_folder;
+use talus_solver::space::{InDimension, Real, dispatch};
 
 /// Set by Ctrl-C or SIGTERM: the run stops at the end of the step with status `interrupted`.
 pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);

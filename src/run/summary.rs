@@ -1,14 +1,14 @@
 //! `summary.json`: what ran, how fast, how it ended, and its headline results.
 
-use crate::case::Case;
-use crate::files::atomic_write;
-use crate::hazard::FieldResults;
-use crate::measure::{Headline, Profile};
 use crate::report::tank::TimedProfile;
-use crate::space::Real;
-use crate::stages::AppliedStage;
 use serde::Serialize;
 use std::path::Path;
+use talus_sim::case::Case;
+use talus_sim::hazard::FieldResults;
+use talus_sim::stages::AppliedStage;
+use talus_solver::files::atomic_write;
+use talus_solver::measure::{Headline, Profile};
+use talus_solver::space::Real;
 
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]

@@ -8,9 +8,9 @@
 
 use crate::folder::FieldRun;
 use crate::output::plot;
-use crate::space::Real;
-use crate::terrain::raster::Raster;
 use std::path::Path;
+use talus_sim::terrain::raster::Raster;
+use talus_solver::space::Real;
 
 /// The `q` quantile (0..1) of `sorted` values, linear between order statistics.
 pub fn quantile(sorted: &[Real], q: Real) -> Real {

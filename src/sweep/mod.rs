@@ -16,9 +16,7 @@ pub mod page;
 pub mod table;
 pub mod vary;
 
-use crate::case::Case;
 use crate::compare::observed::ObservedKind;
-use crate::files::atomic_write;
 use crate::folder::flatten;
 use crate::report::page as run_page;
 use crate::run::Device;
@@ -29,6 +27,8 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use talus_sim::case::Case;
+use talus_solver::files::atomic_write;
 use vary::Vary;
 
 /// An observation to compare every member with.
@@ -159,7 +159,7 @@ impl Sweep {
         if let Some(o) = &plan.observed {
             o.kind()?;
             let base = plan.member_case(&plan.members[0])?;
-            let field = matches!(base.setup(), crate::case::Setup::Field { .. });
+            let field = matches!(base.setup(), talus_sim::case::Setup::Field { .. });
             if !(field && base.dimension == 3) {
                 bail!(
                     "--observed: compares the rasters of 3D field runs; {} is a {}",

@@ -5,10 +5,10 @@
 
 use super::Sweep;
 use crate::report::page::{FILE, environment, figure, files_like, shown, split_csv, write_page};
-use crate::space::Real;
 use anyhow::Context;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
+use talus_solver::space::Real;
 
 /// Writes `dir/report.html` for the sweep folder `dir`.
 pub fn write(dir: &Path) -> anyhow::Result<PathBuf> {

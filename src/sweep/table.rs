@@ -2,10 +2,10 @@
 //! of its summary's headline or field results and of its comparison), the
 //! ranking by the score, and `sweep.png`, each metric against each key.
 
-use crate::files::atomic_write;
-use crate::space::Real;
 use plotters::prelude::*;
 use std::path::Path;
+use talus_solver::files::atomic_write;
+use talus_solver::space::Real;
 
 /// One member's row.
 #[derive(Clone, Debug)]
