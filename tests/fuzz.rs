@@ -6,7 +6,7 @@
 //!
 //! CI runs a bounded number of cases (seconds); a campaign sets
 //! `PROPTEST_CASES`, e.g. `PROPTEST_CASES=200000 cargo test --release --test fuzz`
-//! (README "Reliability" says what the last one found).
+//! (docs/usage.md "Reliability" says what the last one found).
 
 mod common;
 

@@ -128,7 +128,7 @@ fn check_refuses_what_run_cannot_do() {
     let empty = format!("reference.surface=\"{}\"", empty.display());
     let cases: [(&[&str], &[&str]); 11] = [
         // The fuzz campaign's finding: a boundary lattice of 1e5 layers
-        // took the process down by memory before (README "Reliability").
+        // took the process down by memory before (docs/usage.md "Reliability").
         (&["boundary.layers=100000"], &["boundary.layers", "[1, 20]"]),
         (&["resolution.dx=2e-6"], &["resolution.dx", "GiB"]),
         (&["initial_stress.k0=nan"], &["initial_stress.k0", "NaN"]),

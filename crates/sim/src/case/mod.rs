@@ -100,7 +100,7 @@ pub struct Resolution {
     pub h_over_dx: Real,
 }
 
-/// The default h/dx, chosen by the Bui et al. 2008 validation (README).
+/// The default h/dx, chosen by the Bui et al. 2008 validation (docs/validation.md).
 pub fn default_h_over_dx() -> Real {
     1.2
 }
