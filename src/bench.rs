@@ -14,14 +14,13 @@
 //! (a flow that has mixed), with and without the reordering by cell.
 
 use crate::report::Report;
-use crate::run::{self, Device};
+use crate::run;
+use crate::stepper::{Device, Stepper};
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
 use std::io::IsTerminal;
 use std::path::Path;
 use std::time::Instant;
-use talus_gpu::Gpu;
-use talus_gpu::step::DeviceIntegrator;
 use talus_sim::case::{Case, Setup};
 use talus_sim::integrator::Integrator;
 use talus_sim::scene::Scene;
@@ -295,8 +294,9 @@ pub fn drive(
     json: Option<&Path>,
 ) -> anyhow::Result<()> {
     let threads = thread_counts(threads)?;
+    // No adapter: one line before any job starts.
     if device == Device::Gpu {
-        Gpu::open()?;
+        talus_gpu::Gpu::open()?;
     }
     let jobs = jobs(quick, &threads, device);
     let list = threads.iter().map(|t| t.to_string()).collect::<Vec<_>>();
@@ -372,10 +372,7 @@ pub fn run(job: &Job) -> anyhow::Result<Row> {
     impl InDimension for Measure<'_> {
         type Output = anyhow::Result<Row>;
         fn call<const D: usize>(self) -> Self::Output {
-            match self.0.device {
-                Device::Cpu => Ok(measure::<D>(self.0)),
-                Device::Gpu => measure_on_device::<D>(self.0),
-            }
+            measure::<D>(self.0)
         }
     }
     let pool = rayon::ThreadPoolBuilder::new()
@@ -386,18 +383,25 @@ pub fn run(job: &Job) -> anyhow::Result<Row> {
     pool.install(|| dispatch(job.case.dimension, Measure(job)))
 }
 
-fn measure<const D: usize>(job: &Job) -> Row {
+/// One job's row: its case's steps taken on the job's device through the
+/// stepping interface as a run takes them (a field case's hazard maps
+/// every step, on the device where it takes them; there the soil stays on
+/// the device, and the last step's read-back of three numbers ends the
+/// timing).
+fn measure<const D: usize>(job: &Job) -> anyhow::Result<Row> {
     let scene = Scene::build(&job.case).expect("the bench's cases build");
     let mut sim = Simulation::<D>::new(job.case.clone(), scene);
     disorder(&mut sim, job);
-    let mut integrator = Integrator::new(&sim);
-    if !job.reorder {
+    let neighbours = Integrator::new(&sim).mean_neighbours(&sim);
+    let mut stepper = Stepper::new(&mut sim, job.device)?;
+    if let (Stepper::Cpu(integrator), false) = (&mut stepper, job.reorder) {
         integrator.reorder_interval = None;
     }
-    let neighbours = integrator.mean_neighbours(&sim);
-    // A field case's hazard maps, taken every step as a run takes them.
     let mut report = Report::new(&sim);
-    integrator.step(&mut sim).expect("bench case runs"); // warm-up: allocations, thread start
+    stepper.take_hazard(&sim, &report);
+    let end = sim.case().time.end;
+    // Warm-up: allocations, thread start, shader compilation.
+    stepper.step_until(&mut sim, end)?;
     let (start_time, start_steps) = (sim.time, sim.steps);
     let start = Instant::now();
     let more = |sim: &Simulation<D>| match job.until {
@@ -407,81 +411,37 @@ fn measure<const D: usize>(job: &Job) -> Row {
     let mut particle_steps = 0.0;
     while more(&sim) {
         particle_steps += sim.soil.len() as Real;
-        integrator.step(&mut sim).expect("bench case runs");
-        report.update(&sim);
+        stepper.step_until(&mut sim, end)?;
+        if !stepper.takes_hazard() {
+            report.update(&sim);
+        }
     }
     let wall = start.elapsed().as_secs_f64();
     let simulated = sim.time - start_time;
     let moving = sim.soil.len();
-    let steps = sim.steps - start_steps;
-    let peak = run::peak_rss();
-    Row {
-        case: job.label.clone(),
-        dimension: D,
-        moving,
-        boundary: sim.boundary_held(),
-        mean_neighbours: neighbours,
-        threads: job.threads,
-        steps,
-        particle_steps_per_s: particle_steps / wall,
-        pair_interactions_per_s: 2.0 * neighbours * particle_steps / wall,
-        ns_per_particle_step: 1e9 * wall / particle_steps,
-        peak_rss_bytes: peak,
-        bytes_per_particle: peak as Real / (moving + sim.boundary_held()) as Real,
-        wall_s_per_simulated_s: wall / simulated,
-        device: "cpu".into(),
-        device_bytes_per_particle: None,
-        bytes_per_moving_particle: peak as Real / moving as Real,
-    }
-}
-
-/// `measure` on the GPU: the same case, warm-up and steps, taken by the
-/// device's integrator (the soil and a field case's hazard maps stay on
-/// the device; the last step's read-back of three numbers ends the
-/// timing).
-fn measure_on_device<const D: usize>(job: &Job) -> anyhow::Result<Row> {
-    let scene = Scene::build(&job.case).expect("the bench's cases build");
-    let mut sim = Simulation::<D>::new(job.case.clone(), scene);
-    disorder(&mut sim, job);
-    let neighbours = Integrator::new(&sim).mean_neighbours(&sim);
-    let gpu = Gpu::open()?;
-    let mut device = DeviceIntegrator::new(&gpu, &mut sim).map_err(anyhow::Error::msg)?;
-    if let Some(maps) = Report::new(&sim).hazard() {
-        device.take_hazard(&gpu, &sim, maps);
-    }
-    let end = sim.case().time.end;
-    device.step_until(&gpu, &mut sim, end)?; // warm-up: shader compilation, first submission
-    let (start_time, start_steps) = (sim.time, sim.steps);
-    let start = Instant::now();
-    let mut particle_steps = 0.0;
-    while job
-        .until
-        .map_or(sim.steps - start_steps < job.steps, |t| sim.time < t)
-    {
-        particle_steps += sim.soil.len() as Real;
-        device.step_until(&gpu, &mut sim, end)?;
-    }
-    let wall = start.elapsed().as_secs_f64();
-    let moving = sim.soil.len();
     let particles = (moving + sim.boundary_held()) as Real;
     let steps = sim.steps - start_steps;
     let peak = run::peak_rss();
+    let (threads, device_bytes_per_particle) = match &stepper {
+        Stepper::Cpu(_) => (job.threads, None),
+        Stepper::Gpu(device) => (1, Some(device.0.allocated() as Real / particles)),
+    };
     Ok(Row {
         case: job.label.clone(),
         dimension: D,
         moving,
         boundary: sim.boundary_held(),
         mean_neighbours: neighbours,
-        threads: 1,
+        threads,
         steps,
         particle_steps_per_s: particle_steps / wall,
         pair_interactions_per_s: 2.0 * neighbours * particle_steps / wall,
         ns_per_particle_step: 1e9 * wall / particle_steps,
         peak_rss_bytes: peak,
         bytes_per_particle: peak as Real / particles,
-        wall_s_per_simulated_s: wall / (sim.time - start_time),
-        device: format!("gpu: {}", gpu.name),
-        device_bytes_per_particle: Some(gpu.allocated() as Real / particles),
+        wall_s_per_simulated_s: wall / simulated,
+        device: stepper.name(),
+        device_bytes_per_particle,
         bytes_per_moving_particle: peak as Real / moving as Real,
     })
 }

@@ -23,11 +23,13 @@ pub use talus_solver::{
 };
 
 pub mod bench;
+pub mod checkpoint;
 pub mod compare;
 pub mod folder;
 pub mod output;
 pub mod plan;
 pub mod report;
 pub mod run;
+pub mod stepper;
 pub mod sweep;
 pub mod validate;

@@ -11,7 +11,8 @@ use talus::output::animation::{self, Quantity};
 use talus::plan::Plan;
 use talus::report::page;
 use talus::run::summary::{Status, Summary};
-use talus::run::{self, Device, RunOptions};
+use talus::run::{self, RunOptions};
+use talus::stepper::Device;
 use talus::sweep::vary::Vary;
 use talus::sweep::{Observation, Sweep, SweepOptions};
 

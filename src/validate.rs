@@ -332,7 +332,7 @@ fn run_entry(
         &RunOptions {
             out: dir.clone(),
             quiet: true,
-            device: run::Device::Cpu,
+            device: crate::stepper::Device::Cpu,
         },
     )?;
     anyhow::ensure!(

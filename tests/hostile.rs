@@ -98,7 +98,7 @@ fn a_damaged_checkpoint_is_refused() {
 /// (a Poisson ratio of 9.3 written into a checkpoint was resumed before).
 #[test]
 fn the_case_in_a_checkpoint_is_checked_on_resume() {
-    use talus::run::checkpoint::{self, Checkpoint};
+    use talus::checkpoint::{self, Checkpoint};
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     completed_run(&out);

@@ -22,13 +22,11 @@ use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 use talus::case::Case;
-use talus::integrator::Integrator;
 use talus::output::{stress_of6, stress6};
-use talus::run::checkpoint::{self, Checkpoint};
 use talus::run::{self as runs, RunOptions};
-use talus::scene::Scene;
 use talus::simulation::Simulation;
 use talus::space::{Real, Sym3};
+use talus::stepper::{Device, InSession, Session, Stepped};
 
 create_exception!(
     _talus,
@@ -122,67 +120,27 @@ impl PyCase {
         Ok(d)
     }
 
-    /// A simulation at t = 0.
-    fn simulation(&self, py: Python<'_>) -> PyResult<PySimulation> {
-        let case = self.case.clone();
-        let inner = py.detach(move || Inner::new(case)).map_err(case_error)?;
+    /// A simulation at t = 0, stepped on `device` ("cpu" or "gpu").
+    #[pyo3(signature = (device = "cpu"))]
+    fn simulation(&self, py: Python<'_>, device: &str) -> PyResult<PySimulation> {
+        let (case, device) = (self.case.clone(), device_of(device)?);
+        let inner = py
+            .detach(move || Session::new(case, device))
+            .map_err(|e| case_error(format!("{e:#}")))?;
         PySimulation::wrap(py, inner)
     }
 }
 
-/// A simulation and its integrator, in one dimension.
-struct Stepper<const D: usize> {
-    sim: Simulation<D>,
-    integrator: Integrator<D>,
-}
+/// The state's copy into and out of the numpy arrays, in the session's
+/// dimension (`talus::stepper::Session::with`).
+struct WriteOut<'a, 'b>(&'a mut Buffers<'b>);
 
-enum Inner {
-    Two(Box<Stepper<2>>),
-    Three(Box<Stepper<3>>),
-}
-
-/// `$s` bound to the stepper of either dimension, `D` its dimension.
-macro_rules! each {
-    ($inner:expr, $s:ident => $body:expr) => {
-        match $inner {
-            Inner::Two($s) => {
-                #[allow(dead_code)]
-                const D: usize = 2;
-                $body
-            }
-            Inner::Three($s) => {
-                #[allow(dead_code)]
-                const D: usize = 3;
-                $body
-            }
-        }
-    };
-}
-
-impl<const D: usize> Stepper<D> {
-    fn of(sim: Simulation<D>) -> Box<Self> {
-        Box::new(Self {
-            integrator: Integrator::new(&sim),
-            sim,
-        })
-    }
-
-    /// Steps until `t` (landing on it), or one step when `t` is None.
-    fn advance(&mut self, t: Option<Real>) -> Result<(), String> {
-        let limit = t.unwrap_or(Real::INFINITY);
-        self.integrator
-            .step_until(&mut self.sim, limit)
-            .map_err(|d| format!("diverged at t = {} s: {}", self.sim.time, d.0))
-    }
-
-    /// The storage index of each particle, in the order of their ids.
-    fn order(&self) -> Vec<u32> {
-        self.sim.soil.by_id()
-    }
-
-    fn write_out(&self, m: &mut Buffers) {
-        let s = &self.sim.soil;
-        for (k, &i) in self.order().iter().enumerate() {
+impl InSession for WriteOut<'_, '_> {
+    type Output = ();
+    fn call<const D: usize>(self, stepped: &mut Stepped<D>) {
+        let m = self.0;
+        let s = &stepped.sim().soil;
+        for (k, &i) in s.by_id().iter().enumerate() {
             let i = i as usize;
             for a in 0..D {
                 m.positions[k * D + a] = s.x[i][a];
@@ -196,10 +154,28 @@ impl<const D: usize> Stepper<D> {
             m.ids[k] = s.id[i];
         }
     }
+}
 
-    fn read_in(&mut self, velocities: &[Real], stress: &[Real]) {
-        let order = self.order();
-        let s = &mut self.sim.soil;
+/// The writable arrays (velocities, stresses) taken into the state.
+struct ReadIn<'a>(&'a [Real], &'a [Real]);
+
+impl InSession for ReadIn<'_> {
+    type Output = ();
+    fn call<const D: usize>(self, stepped: &mut Stepped<D>) {
+        let (velocities, stress) = (self.0, self.1);
+        let soil = &stepped.sim().soil;
+        let order = soil.by_id();
+        // Only a change is taken in (on the device, a change makes its
+        // buffers anew).
+        let same = order.iter().enumerate().all(|(k, &i)| {
+            let i = i as usize;
+            (0..D).all(|a| soil.v[i][a] == velocities[k * D + a])
+                && stress6::<D>(&soil.sigma[i].tensor())[..] == stress[6 * k..6 * k + 6]
+        });
+        if same {
+            return;
+        }
+        let s = &mut stepped.sim_mut().soil;
         for (k, &i) in order.iter().enumerate() {
             let i = i as usize;
             for a in 0..D {
@@ -211,48 +187,42 @@ impl<const D: usize> Stepper<D> {
     }
 }
 
-impl Inner {
-    fn new(case: Case) -> Result<Inner, String> {
-        Ok(match case.dimension {
-            2 => {
-                let scene = Scene::build(&case)?;
-                Inner::Two(Stepper::of(Simulation::new(case, scene)))
-            }
-            _ => {
-                let scene = Scene::build(&case)?;
-                Inner::Three(Stepper::of(Simulation::new(case, scene)))
-            }
-        })
-    }
+/// A value of the simulation in its dimension, by a function of it.
+struct Read<F>(F);
 
-    /// The simulation of the checkpoint in run folder `dir`.
-    fn restore(dir: &std::path::Path) -> Result<Inner, String> {
-        let (dim, payload) = checkpoint::read(dir)?;
-        fn make<const D: usize>(
-            payload: &[u8],
-            dir: &std::path::Path,
-        ) -> Result<Box<Stepper<D>>, String> {
-            let c = Checkpoint::<D>::decode(payload)?;
-            c.case
-                .revalidate(&format!(
-                    "{} (its case)",
-                    dir.join(checkpoint::FILE).display()
-                ))
-                .map_err(|e| e.to_string())?;
-            Ok(Stepper::of(c.simulation()?))
-        }
-        Ok(match dim {
-            2 => Inner::Two(make::<2>(&payload, dir)?),
-            _ => Inner::Three(make::<3>(&payload, dir)?),
-        })
+impl<T, F: FnOnce(&dyn Facts) -> T> InSession for Read<F> {
+    type Output = T;
+    fn call<const D: usize>(self, stepped: &mut Stepped<D>) -> T {
+        (self.0)(stepped.sim())
     }
+}
 
-    fn len(&self) -> usize {
-        each!(self, s => s.sim.soil.len())
+/// What Python reads of a simulation whatever its dimension.
+trait Facts {
+    fn steps(&self) -> u64;
+    fn dt(&self) -> Real;
+    fn case(&self) -> &Case;
+    fn kinetic_energy(&self) -> Real;
+    fn boundary_flat(&self) -> Vec<Real>;
+}
+
+impl<const D: usize> Facts for Simulation<D> {
+    fn steps(&self) -> u64 {
+        self.steps
     }
-
-    fn dimension(&self) -> usize {
-        each!(self, _s => D)
+    fn dt(&self) -> Real {
+        self.dt
+    }
+    fn case(&self) -> &Case {
+        Simulation::case(self)
+    }
+    fn kinetic_energy(&self) -> Real {
+        Simulation::kinetic_energy(self)
+    }
+    fn boundary_flat(&self) -> Vec<Real> {
+        self.boundary()
+            .flat_map(|p| p.iter().copied().collect::<Vec<_>>())
+            .collect()
     }
 }
 
@@ -309,7 +279,7 @@ impl Mirror {
     }
 
     /// Fills the arrays from the state.
-    fn refresh(&self, py: Python<'_>, inner: &Inner) -> PyResult<()> {
+    fn refresh(&self, py: Python<'_>, session: &mut Session) -> PyResult<()> {
         // Safety: the arrays are this simulation's own, contiguous, and no
         // Rust reference to them outlives this call; the GIL is held, so no
         // Python code reads them while they are written.
@@ -324,7 +294,7 @@ impl Mirror {
                 material: self.material.bind(py).as_slice_mut()?,
                 ids: self.ids.bind(py).as_slice_mut()?,
             };
-            each!(inner, s => s.write_out(&mut b));
+            session.with(WriteOut(&mut b));
         }
         Ok(())
     }
@@ -333,15 +303,20 @@ impl Mirror {
 /// A simulation driven from Python (`Case.simulation()`, `talus.resume`).
 #[pyclass(name = "Simulation", module = "talus._talus")]
 struct PySimulation {
-    inner: Inner,
+    inner: Session,
     mirror: Mirror,
 }
 
 impl PySimulation {
-    fn wrap(py: Python<'_>, inner: Inner) -> PyResult<PySimulation> {
-        let mirror = Mirror::new(py, inner.len(), inner.dimension())?;
-        mirror.refresh(py, &inner)?;
+    fn wrap(py: Python<'_>, mut inner: Session) -> PyResult<PySimulation> {
+        let mirror = Mirror::new(py, inner.soil_particles(), inner.dimension())?;
+        mirror.refresh(py, &mut inner)?;
         Ok(PySimulation { inner, mirror })
+    }
+
+    /// A value read of the simulation, whatever its dimension.
+    fn read<T>(&mut self, f: impl FnOnce(&dyn Facts) -> T) -> T {
+        self.inner.with(Read(f))
     }
 
     /// Takes the writable arrays into the state.
@@ -349,16 +324,16 @@ impl PySimulation {
         let v = self.mirror.velocities.bind(py).readonly();
         let s = self.mirror.stress.bind(py).readonly();
         let (v, s) = (v.as_slice()?, s.as_slice()?);
-        each!(&mut self.inner, st => st.read_in(v, s));
+        self.inner.with(ReadIn(v, s));
         Ok(())
     }
 
     /// After stepping: new arrays if particles left the terrain, then the values.
     fn give_back(&mut self, py: Python<'_>) -> PyResult<()> {
-        if self.mirror.ids.bind(py).len() != self.inner.len() {
-            self.mirror = Mirror::new(py, self.inner.len(), self.inner.dimension())?;
+        if self.mirror.ids.bind(py).len() != self.inner.soil_particles() {
+            self.mirror = Mirror::new(py, self.inner.soil_particles(), self.inner.dimension())?;
         }
-        self.mirror.refresh(py, &self.inner)
+        self.mirror.refresh(py, &mut self.inner)
     }
 
     /// Advances by `steps` steps, or until `until`, with the GIL released;
@@ -375,10 +350,10 @@ impl PySimulation {
         let inner = &mut self.inner;
         let outcome = py.detach(|| -> PyResult<()> {
             let start = Instant::now();
-            let (t0, mut shown) = (each!(&*inner, s => s.sim.time), Instant::now());
+            let (t0, mut shown) = (inner.time(), Instant::now());
             let mut done = 0u64;
             loop {
-                let t = each!(&*inner, s => s.sim.time);
+                let t = inner.time();
                 let finished = match (steps, until) {
                     (Some(n), _) => done >= n,
                     (None, Some(u)) => t >= u * (1.0 - 1e-12),
@@ -387,12 +362,14 @@ impl PySimulation {
                 if finished {
                     return Ok(());
                 }
-                each!(&mut *inner, s => s.advance(until)).map_err(Diverged::new_err)?;
+                inner
+                    .advance(until)
+                    .map_err(|e| Diverged::new_err(e.to_string()))?;
                 done += 1;
                 Python::attach(|py| py.check_signals())?;
                 if progress && shown.elapsed() > Duration::from_millis(500) {
                     shown = Instant::now();
-                    let t = each!(&*inner, s => s.sim.time);
+                    let t = inner.time();
                     let line = match until {
                         Some(u) => {
                             let rate = (t - t0) / start.elapsed().as_secs_f64();
@@ -447,18 +424,18 @@ impl PySimulation {
 
     #[getter]
     fn time(&self) -> Real {
-        each!(&self.inner, s => s.sim.time)
+        self.inner.time()
     }
 
     #[getter]
-    fn steps(&self) -> u64 {
-        each!(&self.inner, s => s.sim.steps)
+    fn steps(&mut self) -> u64 {
+        self.read(|s| s.steps())
     }
 
     /// The last time step, s.
     #[getter]
-    fn dt(&self) -> Real {
-        each!(&self.inner, s => s.sim.dt)
+    fn dt(&mut self) -> Real {
+        self.read(|s| s.dt())
     }
 
     #[getter]
@@ -467,20 +444,26 @@ impl PySimulation {
     }
 
     fn __len__(&self) -> usize {
-        self.inner.len()
+        self.inner.soil_particles()
     }
 
     #[getter]
-    fn case(&self) -> PyCase {
+    fn case(&mut self) -> PyCase {
         PyCase {
-            case: each!(&self.inner, s => s.sim.case().clone()),
+            case: self.read(|s| s.case().clone()),
         }
+    }
+
+    /// Where the steps are taken: "cpu", or "gpu: " and the adapter's name.
+    #[getter]
+    fn device(&self) -> String {
+        self.inner.device()
     }
 
     /// Kinetic energy of the soil, J (J/m in 2D).
     #[getter]
-    fn kinetic_energy(&self) -> Real {
-        each!(&self.inner, s => s.sim.kinetic_energy())
+    fn kinetic_energy(&mut self) -> Real {
+        self.read(|s| s.kinetic_energy())
     }
 
     /// Soil positions, (n, D) (2D: x and z), read-only.
@@ -550,17 +533,13 @@ impl PySimulation {
 
     /// Boundary (wall and terrain) particle positions, (m, D): a copy (they never move).
     #[getter]
-    fn boundary_positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<Real>> {
-        each!(&self.inner, s => {
-            let x: Vec<_> = s.sim.boundary().collect();
-            let a = PyArray2::zeros(py, [x.len(), D], false);
-            // Safety: a new array no one else holds.
-            let slice = unsafe { a.as_slice_mut().expect("contiguous") };
-            for (k, p) in x.iter().enumerate() {
-                slice[k * D..(k + 1) * D].copy_from_slice(p.as_slice());
-            }
-            a
-        })
+    fn boundary_positions<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray2<Real>> {
+        let d = self.inner.dimension();
+        let flat = self.read(|s| s.boundary_flat());
+        let a = PyArray2::zeros(py, [flat.len() / d, d], false);
+        // Safety: a new array no one else holds.
+        unsafe { a.as_slice_mut().expect("contiguous") }.copy_from_slice(&flat);
+        a
     }
 }
 
@@ -600,12 +579,26 @@ fn assign(
     Ok(())
 }
 
-/// The simulation of the checkpoint in a run folder.
+/// The simulation of the checkpoint in a run folder, stepped on `device`.
 #[pyfunction]
-fn resume(py: Python<'_>, dir: PathBuf) -> PyResult<PySimulation> {
-    let d = dir.clone();
-    let inner = py.detach(move || Inner::restore(&d)).map_err(runtime)?;
+#[pyo3(signature = (dir, device = "cpu"))]
+fn resume(py: Python<'_>, dir: PathBuf, device: &str) -> PyResult<PySimulation> {
+    let device = device_of(device)?;
+    let inner = py
+        .detach(move || Session::restore(&dir, device))
+        .map_err(|e| runtime(format!("{e:#}")))?;
     PySimulation::wrap(py, inner)
+}
+
+/// `device` as the stepping interface names it.
+fn device_of(device: &str) -> PyResult<Device> {
+    match device {
+        "cpu" => Ok(Device::Cpu),
+        "gpu" => Ok(Device::Gpu),
+        other => Err(PyValueError::new_err(format!(
+            "device: expected \"cpu\" or \"gpu\", got {other:?}"
+        ))),
+    }
 }
 
 /// Runs a case as `talus run` does, into `out`; returns summary.json's
@@ -620,15 +613,7 @@ fn run_case(
     quiet: bool,
     device: &str,
 ) -> PyResult<String> {
-    let device = match device {
-        "cpu" => runs::Device::Cpu,
-        "gpu" => runs::Device::Gpu,
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "device: expected \"cpu\" or \"gpu\", got {other:?}"
-            )));
-        }
-    };
+    let device = device_of(device)?;
     let case = case.case.clone();
     let worker = std::thread::spawn(move || {
         runs::run(case, &RunOptions { out, quiet, device })

@@ -99,9 +99,12 @@ class Case:
         the wall time and memory estimated from three timed steps."""
         return self._inner.check()
 
-    def simulation(self) -> Simulation:
-        """The simulation of this case at t = 0."""
-        return self._inner.simulation()
+    def simulation(self, device: str = "cpu") -> Simulation:
+        """The simulation of this case at t = 0, its steps taken on
+        ``device``: ``"cpu"`` (the CPU's threads) or ``"gpu"`` (as ``talus
+        run --device gpu``; the state comes back to the arrays after each
+        ``step`` or ``run`` call)."""
+        return self._inner.simulation(device)
 
     def __repr__(self) -> str:
         return f"talus.Case({self.name!r}, {self.dimension}D)"
@@ -256,9 +259,9 @@ class Run:
     def has_checkpoint(self) -> bool:
         return (self.folder / "checkpoint.bin").is_file()
 
-    def resume(self) -> Simulation:
-        """The simulation of the folder's checkpoint."""
-        return resume(self.folder)
+    def resume(self, device: str = "cpu") -> Simulation:
+        """The simulation of the folder's checkpoint, stepped on ``device``."""
+        return resume(self.folder, device)
 
     def __repr__(self) -> str:
         return f"talus.Run({str(self.folder)!r}, {self.status})"
@@ -286,6 +289,7 @@ def open_run(folder: PathLike) -> Run:
     return Run(folder)
 
 
-def resume(folder: PathLike) -> Simulation:
-    """The simulation saved in ``folder/checkpoint.bin``, to step on from Python."""
-    return _talus.resume(os.fspath(folder))
+def resume(folder: PathLike, device: str = "cpu") -> Simulation:
+    """The simulation saved in ``folder/checkpoint.bin``, to step on from
+    Python on ``device`` (``"cpu"`` or ``"gpu"``)."""
+    return _talus.resume(os.fspath(folder), device)

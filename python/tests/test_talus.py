@@ -81,6 +81,24 @@ def test_run_on_the_gpu_is_the_command_lines(tmp_path):
         talus.run(BUI, tmp_path / "bad", overrides=COARSE, device="tpu")
 
 
+def test_a_simulation_on_the_gpu_steps_as_on_the_cpu():
+    # The stepping interface takes the device as the command line does: the
+    # same steps within the round-off of the sums' order, and a velocity set
+    # from Python reaches the device's next step.
+    case = talus.Case.load(BUI, COARSE)
+    cpu, gpu = case.simulation(), case.simulation(device="gpu")
+    assert cpu.device == "cpu" and gpu.device.startswith("gpu: ")
+    for sim in (cpu, gpu):
+        sim.step(20)
+        sim.velocities[:, 0] = 0.5
+        sim.step(1)
+    assert gpu.time == pytest.approx(cpu.time, rel=1e-12)
+    assert np.allclose(gpu.positions, cpu.positions, rtol=0, atol=1e-9)
+    assert np.allclose(gpu.velocities, cpu.velocities, rtol=0, atol=1e-6)
+    with pytest.raises(ValueError, match="device"):
+        case.simulation(device="tpu")
+
+
 def test_simulation_state_is_the_command_lines(tmp_path):
     # Output only at the end, so that the CLI's steps land where sim.run's do.
     overrides = dict(COARSE, **{"time.output_interval": 0.05})

@@ -1,25 +1,22 @@
 //! Running a case: the time loop with its frames, series and checkpoints,
 //! progress and divergence handling. What is measured of the case's kind
-//! is the `report`'s; `summary` and `checkpoint` are the run's own files.
+//! is the `report`'s; `summary` is the run's own file (`checkpoint` the state it resumes from).
 
-pub mod checkpoint;
 pub mod summary;
 
+use crate::checkpoint::{self, Checkpoint};
 use crate::output::csv::{SeriesRow, write_particles, write_series};
 use crate::output::{animation, boundary_rows, frames, rows, soil_rows, vtk};
 use crate::report::{Report, Results, page};
+use crate::stepper::{Device, Stepper};
 use anyhow::Context;
-use checkpoint::Checkpoint;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 use summary::{Particles, Status, Summary};
-use talus_gpu::Gpu;
-use talus_gpu::step::DeviceIntegrator;
 use talus_sim::case::{Case, FrameFormat};
-use talus_sim::integrator::{self, Diverged, Integrator};
 use talus_sim::scene::Scene;
 use talus_sim::simulation::Simulation;
 use talus_solver::files::lock_folder;
@@ -33,100 +30,6 @@ pub struct RunOptions {
     pub quiet: bool,
     /// Where the steps are taken.
     pub device: Device,
-}
-
-/// Where a run takes its steps (`--device`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
-pub enum Device {
-    /// The CPU's threads.
-    #[default]
-    Cpu,
-    /// The GPU, through Vulkan (`gpu`): the whole step on the card, the
-    /// soil back on the host only for frames, series and checkpoints.
-    Gpu,
-}
-
-/// What takes the steps: the CPU's integrator, or the device's with the
-/// device it runs on.
-enum Stepper<const D: usize> {
-    Cpu(Box<Integrator<D>>),
-    Gpu(Box<(Gpu, DeviceIntegrator<D>)>),
-}
-
-impl<const D: usize> Stepper<D> {
-    /// The stepper of `sim` on `device`; an error (before anything is
-    /// written) where there is no adapter or the device lacks what the
-    /// case needs.
-    fn new(sim: &mut Simulation<D>, device: Device) -> anyhow::Result<Self> {
-        Ok(match device {
-            Device::Cpu => Stepper::Cpu(Box::new(Integrator::new(sim))),
-            Device::Gpu => {
-                let gpu = Gpu::open()?;
-                let integrator = DeviceIntegrator::new(&gpu, sim).map_err(anyhow::Error::msg)?;
-                Stepper::Gpu(Box::new((gpu, integrator)))
-            }
-        })
-    }
-
-    fn step_until(&mut self, sim: &mut Simulation<D>, limit: Real) -> Result<(), Diverged> {
-        match self {
-            Stepper::Cpu(integrator) => integrator.step_until(sim, limit),
-            Stepper::Gpu(device) => {
-                let (gpu, integrator) = &mut **device;
-                integrator.step_until(gpu, sim, limit)
-            }
-        }
-    }
-
-    /// Brings the soil into `sim` and the hazard maps into `report` where
-    /// the steps keep them elsewhere (the device's memory), before
-    /// anything reads them.
-    fn sync(&self, sim: &mut Simulation<D>, report: &mut Report) {
-        if let Stepper::Gpu(device) = self {
-            device.1.download(&device.0, sim);
-            if let Some(maps) = report.hazard_mut() {
-                device.1.download_hazard(&device.0, maps);
-            }
-        }
-    }
-
-    /// On the device, a field case's hazard maps are taken there from now
-    /// on, started from `report`'s.
-    fn take_hazard(&mut self, sim: &Simulation<D>, report: &Report) {
-        if let (Stepper::Gpu(device), Some(maps)) = (&mut *self, report.hazard()) {
-            let (gpu, integrator) = &mut **device;
-            integrator.take_hazard(gpu, sim, maps);
-        }
-    }
-
-    /// Whether the report's hazard maps are taken by the steps (on the
-    /// device), not by `Report::update`.
-    fn takes_hazard(&self) -> bool {
-        matches!(self, Stepper::Gpu(device) if device.1.takes_hazard())
-    }
-
-    /// What a checkpoint keeps of the stepper: the CPU integrator's state.
-    fn resume_state(&self) -> Option<integrator::Resume<D>> {
-        match self {
-            Stepper::Cpu(integrator) => Some(integrator.resume_state()),
-            Stepper::Gpu(_) => None,
-        }
-    }
-
-    /// Takes up the state a checkpoint kept (`resume_state`).
-    fn resume(&mut self, sim: &mut Simulation<D>, state: Option<&integrator::Resume<D>>) {
-        if let (Stepper::Cpu(integrator), Some(state)) = (self, state) {
-            integrator.resume(sim, state);
-        }
-    }
-
-    /// What `summary.json` names the device by.
-    fn name(&self) -> String {
-        match self {
-            Stepper::Cpu(_) => "cpu".into(),
-            Stepper::Gpu(device) => format!("gpu: {}", device.0.name),
-        }
-    }
 }
 
 /// Runs a case to its end time (or until it diverges or is interrupted),

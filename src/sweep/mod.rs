@@ -19,7 +19,7 @@ pub mod vary;
 use crate::compare::observed::ObservedKind;
 use crate::folder::flatten;
 use crate::report::page as run_page;
-use crate::run::Device;
+use crate::stepper::Device;
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::{Deserialize, Serialize};

@@ -4,9 +4,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use talus::case::{Case, Column, Setup};
+use talus::checkpoint::{self, Checkpoint};
 use talus::integrator::{Integrator, Resume};
 use talus::report::Report;
-use talus::run::checkpoint::{self, Checkpoint};
 use talus::scene::Scene;
 use talus::simulation::Simulation;
 use talus::space::Real;

@@ -45,11 +45,11 @@ pub struct Gpu {
     /// The adapter's name and type, for the bench and the run's header.
     pub name: String,
     /// The bytes of the buffers created so far (the bench's device memory).
-    allocated: std::cell::Cell<u64>,
+    allocated: std::sync::atomic::AtomicU64,
     /// The pipelines compiled so far, by source and entry points: a step
     /// made anew for a new particle count (soil off the terrain, particles
     /// entrained) compiles nothing again.
-    compiled: std::cell::RefCell<std::collections::HashMap<String, Passes>>,
+    compiled: std::sync::Mutex<std::collections::HashMap<String, Passes>>,
     /// The device's limits: a buffer or a dispatch past them is refused.
     limits: wgpu::Limits,
     /// The first thing the device could not do (`fault`): a buffer or a
@@ -113,7 +113,7 @@ impl Gpu {
             device,
             queue,
             name,
-            allocated: std::cell::Cell::new(0),
+            allocated: std::sync::atomic::AtomicU64::new(0),
             compiled: Default::default(),
             fault,
         })
@@ -166,12 +166,11 @@ impl Gpu {
     /// leave some of the buffers unused. Compiled once per device.
     fn passes(&self, source: &str, entries: &[&str], bindings: u32) -> Passes {
         let key = format!("{}\n{bindings}\n{source}", entries.join(","));
-        if let Some(passes) = self.compiled.borrow().get(&key) {
-            return passes.clone();
-        }
-        let passes = self.compile(source, entries, bindings);
-        self.compiled.borrow_mut().insert(key, passes.clone());
-        passes
+        let mut compiled = self.compiled.lock().unwrap_or_else(|p| p.into_inner());
+        compiled
+            .entry(key)
+            .or_insert_with(|| self.compile(source, entries, bindings))
+            .clone()
     }
 
     /// `passes` compiled.
@@ -294,13 +293,14 @@ impl Gpu {
     }
 
     fn count(&self, bytes: u64) {
-        self.allocated.set(self.allocated.get() + bytes);
+        self.allocated
+            .fetch_add(bytes, std::sync::atomic::Ordering::Relaxed);
     }
 
     /// The bytes of every storage buffer created on the device so far
     /// (those dropped since included: the bench's runs drop none).
     pub fn allocated(&self) -> u64 {
-        self.allocated.get()
+        self.allocated.load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// Overwrites the start of `buffer` with `data`.
