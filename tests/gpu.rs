@@ -9,12 +9,15 @@ use common::talus;
 use talus::boundary::friction::Contact;
 use talus::boundary::{WallCondition, Walls};
 use talus::case::Case;
+use talus::dissipation::Viscosity;
 use talus::friction_law::FrictionLaw;
 use talus::gpu::Gpu;
 use talus::gpu::cells::DeviceCells;
 use talus::gpu::rates::DeviceRates;
 use talus::gpu::step::DeviceIntegrator;
 use talus::integrator::{Integrator, Parameters};
+use talus::kernel::KernelKind;
+use talus::material::DpFit;
 use talus::neighbours::CellList;
 use talus::physics::{Buffers, Neighbourhood, Rate};
 use talus::report::Report;
@@ -22,6 +25,13 @@ use talus::scene::Scene;
 use talus::simulation::Simulation;
 use talus::space::{Real, Sym3, Tensor3, Vector};
 use talus::terrain::field::Field as Surface;
+
+use strum::IntoEnumIterator;
+
+/// A device-facing enum's value as a case file names it (`"cubic_spline"`).
+fn key(value: impl serde::Serialize) -> String {
+    serde_json::to_value(value).unwrap().to_string()
+}
 
 fn gpu() -> Gpu {
     Gpu::open().unwrap_or_else(|e| panic!("{e}"))
@@ -325,6 +335,12 @@ fn the_devices_pair_sums_are_the_cpus() {
         *c = WallCondition::FreeSlip;
     }
     check_rates(&gpu, &sim, false, "3D, free-slip walls");
+    // Every kernel (the cubic spline among them: the list is the enum's).
+    for kind in KernelKind::iter() {
+        let kernel = format!("numerics.kernel={}", key(kind));
+        let case = bui_with(&[], &[&voellmy[..], &[kernel.as_str()]].concat());
+        check_rates(&gpu, &shaken::<2>(&case, 9), false, &kernel);
+    }
 }
 
 /// Runs `case` for `steps` steps on the CPU and on the device, the soil
@@ -504,16 +520,12 @@ fn a_hundred_steps_on_the_device_are_the_cpus_along_a_periodic_x() {
 #[test]
 fn twenty_steps_of_a_yielding_column_with_velocity_weakening_friction_are_the_cpus() {
     let gpu = gpu();
-    for fit in [
-        "plane_strain",
-        "plane_strain_non_associated",
-        "compression_cone",
-    ] {
+    for fit in DpFit::iter().map(key) {
         let mut case = bui_with(
             &[],
             &[
                 "material.dilatancy_angle=5",
-                &format!("numerics.dp_fit=\"{fit}\""),
+                &format!("numerics.dp_fit={fit}"),
             ],
         );
         case.material.friction_law = Some(FrictionLaw::one_of_each()[1]);
@@ -528,9 +540,21 @@ fn twenty_steps_of_a_yielding_column_with_velocity_weakening_friction_are_the_cp
     }
 }
 
+/// Every form of the liquid-regime viscosity (the list is the enum's, each
+/// set by an exhaustive match), and mu(I) beside the constant one.
 #[test]
-fn a_hundred_steps_on_the_device_are_the_cpus_with_mu_i() {
+fn a_hundred_steps_on_the_device_are_the_cpus_with_every_rheology() {
     let gpu = gpu();
+    for form in Viscosity::iter() {
+        let case = match form {
+            Viscosity::Artificial => bui_with(
+                &["material.kinematic_viscosity"],
+                &["material.cohesion=1e5", "material.viscosity_alpha=0.1"],
+            ),
+            Viscosity::Constant => elastic_bui(&[]),
+        };
+        check_hundred_steps::<2>(&gpu, &case, &format!("{form:?} viscosity"));
+    }
     check_hundred_steps::<2>(&gpu, &with_mu_i(elastic_bui(&[])), "mu(I)");
 }
 
@@ -547,6 +571,16 @@ fn a_hundred_steps_on_the_device_are_the_cpus_on_every_wall() {
         ],
     );
     check_hundred_steps::<2>(&gpu, &no_slip, "no-slip walls");
+    // Every wall condition (the list is the enum's), on the elastic column.
+    for condition in WallCondition::iter() {
+        let without: &[&str] = match condition {
+            WallCondition::Friction => &[],
+            WallCondition::NoSlip | WallCondition::FreeSlip => &["boundary.friction"],
+        };
+        let set = format!("boundary.condition={}", key(condition));
+        let case = bui_with(without, &["material.cohesion=1e5", &set]);
+        check_hundred_steps::<2>(&gpu, &case, &set);
+    }
     let mut block = talus::bench::block3d(400);
     block.material.cohesion = 1e5;
     check_hundred_steps::<3>(&gpu, &block, "3D block");

@@ -19,22 +19,23 @@
 //! indirectly, so a build needs nothing back from the host.
 
 use super::{Gpu, Passes, WORKGROUP, source};
+use crate::layout::shader_struct;
 use talus_solver::neighbours::REACH;
 use talus_solver::space::{Real, Vector};
 
-/// The grid as the shaders read it (`Grid` of `shaders/common.wgsl`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
-pub(super) struct Grid {
-    pub n: u32,
-    pub cells: u32,
-    pub dims: [u32; 3],
-    pub first: [u32; 3],
-    pub extent: [u32; 3],
-    pub periodic: u32,
-    pub origin: [f64; 3],
-    pub inv_cell: [f64; 3],
-    pub period: f64,
+shader_struct! {
+    /// The grid as the shaders read it (`Grid` of `shaders/common.wgsl`).
+    pub(super) struct Grid as Grid {
+        pub n: u32,
+        pub cells: u32,
+        pub dims: [u32; 3],
+        pub first: [u32; 3],
+        pub extent: [u32; 3],
+        pub periodic: u32,
+        pub origin: [f64; 3],
+        pub inv_cell: [f64; 3],
+        pub period: f64,
+    }
 }
 
 /// The most columns the device's grid may have: the passes over a block

@@ -10,22 +10,23 @@
 
 use super::rates::DeviceSoil;
 use super::{Gpu, Passes, source};
+use crate::layout::shader_struct;
 use talus_sim::entrainment::{BLOCK, Entrainment};
 use talus_sim::simulation::Simulation;
 use talus_solver::space::Real;
 
-/// The layer's constants as the shader reads them (`Layer` of
-/// `shaders/entrainment.wgsl`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
-struct Constants {
-    columns: [u32; 2],
-    blocks: [u32; 2],
-    growth_rate: f64,
-    dx: f64,
-    origin: [f64; 2],
-    particle: f64,
-    area: f64,
+shader_struct! {
+    /// The layer's constants as the shader reads them (`Layer` of
+    /// `shaders/entrainment.wgsl`).
+    pub(crate) struct Constants as Layer {
+        columns: [u32; 2],
+        blocks: [u32; 2],
+        growth_rate: f64,
+        dx: f64,
+        origin: [f64; 2],
+        particle: f64,
+        area: f64,
+    }
 }
 
 /// The entry points of the shader, in the order they run after a step.
@@ -61,7 +62,10 @@ impl DeviceEntrainment {
         let columns = layer.left.len();
         let src = format!(
             "const BLOCK: u32 = {BLOCK}u;\n{}",
-            source::<D>(include_str!("shaders/entrainment.wgsl"))
+            source::<D>(concat!(
+                include_str!("shaders/flow.wgsl"),
+                include_str!("shaders/entrainment.wgsl")
+            ))
         );
         Self {
             passes: gpu.passes(&src, &PASSES, 15),

@@ -9,28 +9,29 @@
 
 use super::rates::DeviceSoil;
 use super::{Gpu, Passes, source};
+use crate::layout::shader_struct;
 use talus_sim::hazard::{HazardMaps, Snapshot};
 use talus_sim::scene::Map;
 use talus_sim::simulation::Simulation;
 use talus_solver::particles::ERODIBLE;
 use talus_solver::space::Real;
 
-/// The map's constants as the shader reads them (`Hazard` of
-/// `shaders/hazard.wgsl`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
-struct Constants {
-    ncols: u32,
-    nrows: u32,
-    erodible: u32,
-    pad: u32,
-    x0: f64,
-    y0: f64,
-    cell: f64,
-    area: f64,
-    dx: f64,
-    threshold: f64,
-    time: f64,
+shader_struct! {
+    /// The map's constants as the shader reads them (`Hazard` of
+    /// `shaders/hazard.wgsl`).
+    pub(crate) struct Constants as Hazard {
+        ncols: u32,
+        nrows: u32,
+        erodible: u32,
+        pad: u32,
+        x0: f64,
+        y0: f64,
+        cell: f64,
+        area: f64,
+        dx: f64,
+        threshold: f64,
+        time: f64,
+    }
 }
 
 /// The maps on the device and their pass.
@@ -71,7 +72,10 @@ impl DeviceHazard {
             threshold: maps.threshold,
             ..Default::default()
         };
-        let src = source::<D>(include_str!("shaders/hazard.wgsl"));
+        let src = source::<D>(concat!(
+            include_str!("shaders/flow.wgsl"),
+            include_str!("shaders/hazard.wgsl")
+        ));
         Self {
             passes: gpu.passes(&src, &["hazard"], 12),
             constants,

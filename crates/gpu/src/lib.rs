@@ -22,6 +22,7 @@ pub mod cells;
 mod codes;
 pub mod entrainment;
 pub mod hazard;
+mod layout;
 pub mod rates;
 pub mod step;
 mod terrain;
@@ -397,7 +398,8 @@ pub fn check(case: &Case) -> anyhow::Result<String> {
 /// functions (`shaders/common.wgsl`), then the pass's own.
 fn source<const D: usize>(pass: &str) -> String {
     format!(
-        "const D: u32 = {D}u;\nconst WORKGROUP: u32 = {WORKGROUP}u;\n{}\n{pass}",
+        "const D: u32 = {D}u;\nconst WORKGROUP: u32 = {WORKGROUP}u;\n{}{}\n{pass}",
+        layout::structs(),
         include_str!("shaders/common.wgsl")
     )
 }

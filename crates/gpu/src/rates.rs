@@ -10,6 +10,7 @@
 use super::cells::DeviceCells;
 use super::codes::kernel_code;
 use super::{Gpu, Passes, source};
+use crate::layout::shader_struct;
 use talus_solver::boundary::friction::Contact;
 use talus_solver::boundary::{WallCondition, WallPressure, Walls};
 use talus_solver::dissipation::{MaterialPairs, RiemannPairs, Viscosity};
@@ -18,39 +19,39 @@ use talus_solver::particles::{Soil, State};
 use talus_solver::physics::{Model, Rate};
 use talus_solver::space::{Matrix, Real, Sym3, Vector};
 
-/// The kernel as the shaders read it (`Kernel` of `shaders/common.wgsl`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
-struct Kernel {
-    kind: u32,
-    pad: u32,
-    h: f64,
-    inv_h: f64,
-    norm: f64,
+shader_struct! {
+    /// The kernel as the shaders read it (`Kernel` of `shaders/common.wgsl`).
+    pub(crate) struct Kernel as Kernel {
+        kind: u32,
+        pad: u32,
+        h: f64,
+        inv_h: f64,
+        norm: f64,
+    }
 }
 
-/// The constants of the pair terms (`Model` of `shaders/rates.wgsl`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
-struct Constants {
-    kernel: Kernel,
-    materials: u32,
-    constant_viscosity: u32,
-    riemann: u32,
-    hydrostatic: u32,
-    wall_viscosity: u32,
-    basal_share: u32,
-    friction: u32,
-    mu_i: u32,
-    support2: f64,
-    inv_w_dx: f64,
-    art_epsilon: f64,
-    art_n: f64,
-    softening: f64,
-    riemann_limiter: f64,
-    riemann_wall_limiter: f64,
-    wall_volume: f64,
-    gravity: [f64; 3],
+shader_struct! {
+    /// The constants of the pair terms (`Model` of `shaders/rates.wgsl`).
+    pub(crate) struct Constants as Model {
+        kernel: Kernel,
+        materials: u32,
+        constant_viscosity: u32,
+        riemann: u32,
+        hydrostatic: u32,
+        wall_viscosity: u32,
+        basal_share: u32,
+        friction: u32,
+        mu_i: u32,
+        support2: f64,
+        inv_w_dx: f64,
+        art_epsilon: f64,
+        art_n: f64,
+        softening: f64,
+        riemann_limiter: f64,
+        riemann_wall_limiter: f64,
+        wall_volume: f64,
+        gravity: [f64; 3],
+    }
 }
 
 impl Constants {

@@ -16,48 +16,49 @@ use super::entrainment::DeviceEntrainment;
 use super::hazard::DeviceHazard;
 use super::rates::{DeviceRates, DeviceSoil, DeviceState};
 use super::{Gpu, Passes, source};
+use crate::layout::shader_struct;
 use talus_sim::hazard::HazardMaps;
 use talus_sim::integrator::{self, Diverged, Integrator, Parameters};
 use talus_sim::simulation::Simulation;
 use talus_solver::material::DruckerPrager;
 use talus_solver::space::{Real, Vector};
 
-/// The step's constants as the shader reads them (`Step` of
-/// `shaders/step.wgsl`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
-struct Constants {
-    n: u32,
-    law: u32,
-    contacts: u32,
-    relax_isolated: u32,
-    tank: u32,
-    catch: [u32; 3],
-    mu_i: u32,
-    periodic: u32,
-    terrain_contact: u32,
-    pad: u32,
-    dt: f64,
-    keep_half: f64,
-    keep_full: f64,
-    time: f64,
-    limit: f64,
-    next_stage: f64,
-    stage_time: f64,
-    h: f64,
-    min_density_ratio: f64,
-    law_params: [f64; 4],
-    pore_pressure_ratio: f64,
-    stage_pore_pressure_ratio: f64,
-    interior: [f64; 3],
-    dx: f64,
-    cfl: f64,
-    force_factor: f64,
-    viscous_dt: f64,
-    nu_constant: f64,
-    period: f64,
-    lo: [f64; 3],
-    hi: [f64; 3],
+shader_struct! {
+    /// The step's constants as the shader reads them (`Step` of
+    /// `shaders/step.wgsl`).
+    pub(crate) struct Constants as Step {
+        n: u32,
+        law: u32,
+        contacts: u32,
+        relax_isolated: u32,
+        tank: u32,
+        catches: [u32; 3],
+        mu_i: u32,
+        periodic: u32,
+        terrain_contact: u32,
+        pad: u32,
+        dt: f64,
+        keep_half: f64,
+        keep_full: f64,
+        time: f64,
+        limit: f64,
+        next_stage: f64,
+        stage_time: f64,
+        h: f64,
+        min_density_ratio: f64,
+        law_params: [f64; 4],
+        pore_pressure_ratio: f64,
+        stage_pore_pressure_ratio: f64,
+        interior: [f64; 3],
+        dx: f64,
+        cfl: f64,
+        force_factor: f64,
+        viscous_dt: f64,
+        nu_constant: f64,
+        period: f64,
+        lo: [f64; 3],
+        hi: [f64; 3],
+    }
 }
 
 /// The steps between the device's covers of the terrain (`BAND`), so that
@@ -230,7 +231,7 @@ impl<const D: usize> DeviceIntegrator<D> {
         if let Some(tank) = &params.tank {
             constants.tank = 1;
             for a in 0..D {
-                constants.catch[a] = catch_code(tank.walls[a]);
+                constants.catches[a] = catch_code(tank.walls[a]);
                 constants.interior[a] = tank.interior[a];
             }
         }

@@ -98,7 +98,7 @@ pub enum RiemannPairs {
 }
 
 /// The form of the liquid-regime viscosity, from the materials.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, strum::EnumIter)]
 pub enum Viscosity {
     /// alpha of Eq. 17 on approaching pairs.
     Artificial,

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 /// mu(U) sigma_n + ...` (the frictional rheology of DAN3D, Hungr 1995,
 /// Can. Geotech. J. 32: the pore pressure `r_u sigma_n` taken off the
 /// effective normal stress).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, strum::EnumIter)]
 #[serde(tag = "law", rename_all = "snake_case", deny_unknown_fields)]
 pub enum FrictionLaw {
     /// Constant Coulomb friction `mu`.
@@ -75,28 +75,34 @@ fn lucas_u_w() -> Real {
 }
 
 impl FrictionLaw {
-    /// One law of each kind, for the tests that must cover every law, the
-    /// two devices' parity among them (`tests/gpu.rs`): a new kind belongs
-    /// here (the device's `gpu::codes::law_code` does not compile without it).
-    pub fn one_of_each() -> [FrictionLaw; 4] {
-        [
-            FrictionLaw::coulomb(0.36),
-            FrictionLaw::Lucas2014 {
-                mu_0: lucas_mu_0(),
-                mu_w: lucas_mu_w(),
-                u_w: lucas_u_w(),
-                pore_pressure_ratio: 0.0,
-            },
-            FrictionLaw::Wang2017 {
-                pore_pressure_ratio: 0.2,
-            },
-            FrictionLaw::Voellmy {
-                mu: 0.3,
-                xi: 500.0,
-                min_shear: 50.0,
-                pore_pressure_ratio: 0.0,
-            },
-        ]
+    /// One law of each kind, with values to test it at, for the tests that
+    /// must cover every law, the two devices' parity among them
+    /// (`tests/gpu.rs`). Every kind comes from `FrictionLaw::iter` and gets
+    /// its values by an exhaustive match: a new kind is in the list by
+    /// itself and does not compile until it has values here (nor on the
+    /// device until it has a code, `gpu::codes::law_code`).
+    pub fn one_of_each() -> Vec<FrictionLaw> {
+        use strum::IntoEnumIterator;
+        FrictionLaw::iter()
+            .map(|kind| match kind {
+                FrictionLaw::Coulomb { .. } => FrictionLaw::coulomb(0.36),
+                FrictionLaw::Lucas2014 { .. } => FrictionLaw::Lucas2014 {
+                    mu_0: lucas_mu_0(),
+                    mu_w: lucas_mu_w(),
+                    u_w: lucas_u_w(),
+                    pore_pressure_ratio: 0.0,
+                },
+                FrictionLaw::Wang2017 { .. } => FrictionLaw::Wang2017 {
+                    pore_pressure_ratio: 0.2,
+                },
+                FrictionLaw::Voellmy { .. } => FrictionLaw::Voellmy {
+                    mu: 0.3,
+                    xi: 500.0,
+                    min_shear: 50.0,
+                    pore_pressure_ratio: 0.0,
+                },
+            })
+            .collect()
     }
 
     /// Coulomb friction `mu`, dry.

@@ -644,16 +644,9 @@ mod tests {
     fn the_pair_pass_adds_what_a_gather_adds() {
         let dx = 0.01;
         let sand = MaterialParams {
-            density: 2080.0,
-            youngs_modulus: 0.7e6,
-            poisson_ratio: 0.3,
-            friction_angle: 19.8,
-            cohesion: 0.0,
-            dilatancy_angle: 0.0,
             viscosity_alpha: None,
             kinematic_viscosity: Some(4.0e-4),
-            mu_i: None,
-            friction_law: None,
+            ..crate::material::tests::sand_params()
         };
         let materials = [DruckerPrager::new(&sand, DpFit::PlaneStrain)];
         let kernel = Kernel::new(KernelKind::YangLiu, 1.2 * dx, 2);

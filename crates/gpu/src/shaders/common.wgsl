@@ -2,20 +2,7 @@
 // host writes): the grid of the cell list, the kernel, and f64 functions
 // the Vulkan instruction set has only in 32 bits (exp, log, pow).
 
-// The cell list's grid (gpu::cells::Grid): the whole box, the block of
-// cells that is bucketed, and along a periodic x the length of the period
-// (neighbours::CellList::periodic_along_x).
-struct Grid {
-    n: u32,
-    cells: u32,
-    dims: array<u32, 3>,
-    first: array<u32, 3>,
-    extent: array<u32, 3>,
-    periodic: u32,
-    origin: array<f64, 3>,
-    inv_cell: array<f64, 3>,
-    period: f64,
-}
+// `Grid` is declared from the host's struct (`layout`).
 
 // The cell coordinate of position component `c` along axis `a` of grid g,
 // clamped to the box (neighbours::CellList::coords).
@@ -24,15 +11,7 @@ fn cell_along(c: f64, a: u32, g: Grid) -> u32 {
     return u32(floor(min(max((c - g.origin[a]) * g.inv_cell[a], 0.0), top)));
 }
 
-// The smoothing kernel (kernel::Kernel): kind 0 Yang-Liu, 1 Wendland C2,
-// 2 cubic B-spline.
-struct Kernel {
-    kind: u32,
-    pad: u32,
-    h: f64,
-    inv_h: f64,
-    norm: f64,
-}
+// `Kernel` is declared from the host's struct (`layout`).
 
 // W(r) (kernel::Kernel::w).
 fn kernel_w(k: Kernel, r: f64) -> f64 {
@@ -51,12 +30,17 @@ fn kernel_w(k: Kernel, r: f64) -> f64 {
     } else if k.kind == 1u {
         let u = 0.5 * t;
         w = u * u * u * u * (2.0 * q + 1.0);
-    } else {
+    } else if k.kind == 2u {
         if q < 1.0 {
             w = 1.0 - 1.5 * q * q + 0.75 * q * q * q;
         } else {
             w = 0.25 * t * t * t;
         }
+    } else {
+        // A kernel the device does not know (gpu::codes::kernel_code): NaN,
+        // and the first step stops with a diagnosis.
+        let zero = r - r;
+        w = zero / zero;
     }
     return k.norm * w;
 }
@@ -78,12 +62,16 @@ fn kernel_dw(k: Kernel, r: f64) -> f64 {
     } else if k.kind == 1u {
         let u = 0.5 * t;
         w = -5.0 * q * u * u * u;
-    } else {
+    } else if k.kind == 2u {
         if q < 1.0 {
             w = -3.0 * q + 2.25 * q * q;
         } else {
             w = -0.75 * t * t;
         }
+    } else {
+        // A kernel the device does not know: NaN, as in kernel_w.
+        let zero = r - r;
+        w = zero / zero;
     }
     return k.norm * k.inv_h * w;
 }

@@ -8,25 +8,10 @@
 // half a particle or more raises the flag (`blocks`): the host then makes
 // the particles (Entrainment::make_owed).
 
-// The layer's constants (gpu::entrainment::Constants).
-struct Layer {
-    columns: array<u32, 2>,
-    blocks: array<u32, 2>,
-    growth_rate: f64,
-    dx: f64,
-    origin: array<f64, 2>,
-    particle: f64,
-    area: f64,
-}
+// `Layer` is declared from the host's struct (`layout`).
 
 @group(0) @binding(0) var<storage, read_write> layer: Layer;
-@group(0) @binding(1) var<storage, read_write> grid: Grid;
-@group(0) @binding(2) var<storage, read_write> start: array<u32>;
-@group(0) @binding(3) var<storage, read_write> sorted: array<u32>;
-@group(0) @binding(4) var<storage, read_write> x: array<f64>;
-@group(0) @binding(5) var<storage, read_write> v: array<f64>;
-@group(0) @binding(6) var<storage, read_write> mass: array<f64>;
-@group(0) @binding(7) var<storage, read_write> material: array<u32>;
+// Bindings 1-7: the flow by column (flow.wgsl).
 // The bulk density of each material.
 @group(0) @binding(8) var<storage, read_write> density: array<f64>;
 // Each column's layer left (m) and what it owes (m^D), and the carry's

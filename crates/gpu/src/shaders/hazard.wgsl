@@ -5,31 +5,10 @@
 // the soil's cell list of the step's half step, one cell wider each way
 // (a particle moves far less than a cell in half a step).
 
-// The map's constants (gpu::hazard::Constants).
-struct Hazard {
-    ncols: u32,
-    nrows: u32,
-    // The erodible layer's material (u32 max: none).
-    erodible: u32,
-    pad: u32,
-    x0: f64,
-    y0: f64,
-    cell: f64,
-    area: f64,
-    dx: f64,
-    threshold: f64,
-    // The clock at the step's start.
-    time: f64,
-}
+// `Hazard` is declared from the host's struct (`layout`).
 
 @group(0) @binding(0) var<storage, read_write> hz: Hazard;
-@group(0) @binding(1) var<storage, read_write> grid: Grid;
-@group(0) @binding(2) var<storage, read_write> start: array<u32>;
-@group(0) @binding(3) var<storage, read_write> sorted: array<u32>;
-@group(0) @binding(4) var<storage, read_write> x: array<f64>;
-@group(0) @binding(5) var<storage, read_write> v: array<f64>;
-@group(0) @binding(6) var<storage, read_write> mass: array<f64>;
-@group(0) @binding(7) var<storage, read_write> material: array<u32>;
+// Bindings 1-7: the flow by column (flow.wgsl).
 @group(0) @binding(8) var<storage, read_write> x0: array<f64>;
 // The bulk density of each material.
 @group(0) @binding(9) var<storage, read_write> density: array<f64>;

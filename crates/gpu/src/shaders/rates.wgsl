@@ -3,37 +3,7 @@
 // over the 5^D block of cells around it, each pair's terms those of
 // physics::Model::soil_pair (docs/PHYSICS.md sections 1, 4, 5).
 
-// The constants of the pair terms (gpu::rates::Constants).
-struct Model {
-    kernel: Kernel,
-    materials: u32,
-    // 1: the constant viscosity acts on every pair; 0: the artificial one
-    // on approaching pairs only (dissipation::Viscosity).
-    constant_viscosity: u32,
-    // 0: no pressure jump; 1: on separating pairs; 2: on all.
-    riemann: u32,
-    // 1: the wall images carry the hydrostatic pressure
-    // (boundary::WallPressure::Hydrostatic).
-    hydrostatic: u32,
-    // 1: the viscosity acts on wall pairs (dissipation.wall_viscosity).
-    wall_viscosity: u32,
-    // 1: the friction walls' share of the bed is summed
-    // (boundary::friction::Contact::basal).
-    basal_share: u32,
-    // 1: the case has friction walls: their push is wanted.
-    friction: u32,
-    // 1: a material has the mu(I) rheology (its viscous stress is summed).
-    mu_i: u32,
-    support2: f64,
-    inv_w_dx: f64,
-    art_epsilon: f64,
-    art_n: f64,
-    softening: f64,
-    riemann_limiter: f64,
-    riemann_wall_limiter: f64,
-    wall_volume: f64,
-    gravity: array<f64, 3>,
-}
+// `Model` is declared from the host's struct (`layout`).
 
 @group(0) @binding(0) var<storage, read_write> model: Model;
 @group(0) @binding(1) var<storage, read_write> grid: Grid;

@@ -6,58 +6,7 @@
 // (integrator::Integrator::check). State A is the step's start y_n, state
 // B the half step, then the next step.
 
-// The step's constants (gpu::step::Constants).
-struct Step {
-    n: u32,
-    // The basal law: 0 none, 1 Coulomb, 2 Lucas 2014, 3 Wang 2017, 4 Voellmy.
-    law: u32,
-    // 1: the case has friction walls (contacts and loads).
-    contacts: u32,
-    relax_isolated: u32,
-    // 1: a tank's contact.
-    tank: u32,
-    // How each pair of tank walls catches a particle: 0 slip, 1 the law, 2 stick.
-    catch0: u32,
-    catch1: u32,
-    catch2: u32,
-    // 1: the mu(I) rheology's viscosities bound the time step.
-    mu_i: u32,
-    // 1: x is periodic over `period` (no end walls).
-    periodic: u32,
-    // 1: a field case's terrain contact (the bed of `terrain`).
-    terrain_contact: u32,
-    pad: u32,
-    // The step dt, and exp(-dt'/τ) of each sub-step dt' (half, full), as
-    // final_time_step sets them.
-    dt: f64,
-    keep_half: f64,
-    keep_full: f64,
-    // The clock, the time the step may not pass, the next stage's time
-    // (infinity: none), the time τ of the load's two relaxations
-    // (boundary::friction::stage_time).
-    time: f64,
-    limit: f64,
-    next_stage: f64,
-    stage_time: f64,
-    h: f64,
-    min_density_ratio: f64,
-    // The law's parameters (gpu::step::law) and its pore pressure ratio.
-    law_params: array<f64, 4>,
-    pore_pressure_ratio: f64,
-    // The pore pressure ratio a stage has set (-1: none), over the map's.
-    stage_pore_pressure_ratio: f64,
-    interior: array<f64, 3>,
-    dx: f64,
-    cfl: f64,
-    force_factor: f64,
-    // 0.125 h^2 / nu_max of the constant viscosities, or infinity, and that
-    // nu_max.
-    viscous_dt: f64,
-    nu_constant: f64,
-    period: f64,
-    lo: array<f64, 3>,
-    hi: array<f64, 3>,
-}
+// `Step` is declared from the host's struct (`layout`).
 
 @group(0) @binding(0) var<storage, read_write> step: Step;
 // Per material (material::DruckerPrager, gpu::step::material_table):
@@ -311,8 +260,14 @@ fn cone(m: u32, speed: f64) -> vec2<f64> {
         let d = 3.0 + sin_phi * sin_psi;
         return vec2<f64>(sin_phi * s / (3.0 * d), c * cos_phi * s / d);
     }
-    let d = sqrt(3.0) * (3.0 - sin_phi);
-    return vec2<f64>(2.0 * sin_phi / d, 6.0 * c * cos_phi / d);
+    if fit == 2.0 {
+        let d = sqrt(3.0) * (3.0 - sin_phi);
+        return vec2<f64>(2.0 * sin_phi / d, 6.0 * c * cos_phi / d);
+    }
+    // A fit the device does not know (gpu::codes::fit_code): NaN, and the
+    // step stops with a diagnosis.
+    let zero = speed - speed;
+    return vec2<f64>(zero / zero, zero / zero);
 }
 
 fn stress_rate(m: u32, sigma: mat3x3<f64>, l: mat3x3<f64>, cone: vec2<f64>) -> StressRate {
@@ -567,7 +522,7 @@ fn tank_contact(@builtin(global_invocation_id) id: vec3<u32>) {
     if i >= step.n || step.tank == 0u {
         return;
     }
-    let catches = array<u32, 3>(step.catch0, step.catch1, step.catch2);
+    let catches = step.catches;
     for (var a = 0u; a < D; a++) {
         if a == 0u && step.periodic == 1u {
             continue;

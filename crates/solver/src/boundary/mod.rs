@@ -26,7 +26,7 @@ pub use walls::Walls;
 use serde::{Deserialize, Serialize};
 
 /// Velocity condition on walls and floors.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, strum::EnumIter)]
 #[serde(rename_all = "snake_case")]
 pub enum WallCondition {
     /// The image's velocity is `-v_i`: the wall drags through the viscosity.

@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 
 /// How the Drucker-Prager cone is fitted to Coulomb's c and phi.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, strum::EnumIter)]
 #[serde(rename_all = "snake_case")]
 pub enum DpFit {
     /// `alpha = tan(phi)/sqrt(9 + 12 tan^2 phi)`, `k_c = 3c/sqrt(9 + 12 tan^2 phi)`:
@@ -247,10 +247,11 @@ pub fn invariants(sigma: &Tensor3) -> (Real, Tensor3, Real) {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn sand_params() -> MaterialParams {
+    /// The Bui et al. (2008) case's material (the paper's Table 1).
+    pub(crate) fn sand_params() -> MaterialParams {
         MaterialParams {
             density: 2080.0,
             youngs_modulus: 0.7e6,
