@@ -230,7 +230,7 @@ pub struct DeviceRates<const D: usize> {
     grid: ((Vector<D>, Vector<D>), (Real, Option<Real>)),
     /// Whether the friction walls' contacts are wanted.
     friction: bool,
-    constants: wgpu::Buffer,
+    pub(crate) constants: wgpu::Buffer,
     pairs: wgpu::Buffer,
     art: wgpu::Buffer,
     has_art: wgpu::Buffer,

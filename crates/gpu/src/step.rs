@@ -550,3 +550,28 @@ impl<const D: usize> DeviceIntegrator<D> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use talus_sim::case::Case;
+    use talus_sim::scene::Scene;
+
+    /// A kernel code the shaders do not know (a kernel added on the host
+    /// without its formula on the device): NaN, and the step stops with a
+    /// divergence the host reports, never a silent wrong kernel.
+    #[test]
+    fn an_unknown_kernel_code_stops_the_step() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../cases/bui2008.toml");
+        let case = Case::load(std::path::Path::new(path), &["resolution.dx=0.01".into()]).unwrap();
+        let mut sim = Simulation::<2>::new(case.clone(), Scene::build(&case).unwrap());
+        let gpu = Gpu::open().unwrap_or_else(|e| panic!("{e}"));
+        let mut device = DeviceIntegrator::new(&gpu, &mut sim).unwrap();
+        device.step_until(&gpu, &mut sim, 1.0).unwrap();
+        // The kernel's code is the first field of the pair terms' constants.
+        gpu.write(&device.rates.constants, &[99u32]);
+        let stopped = device.step_until(&gpu, &mut sim, 1.0);
+        assert!(stopped.is_err(), "a step with an unknown kernel went on");
+        assert_eq!(sim.steps, 1, "the clock moved past the stopped step");
+    }
+}
