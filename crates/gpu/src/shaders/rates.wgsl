@@ -121,6 +121,80 @@ fn column_run(l: u32, levels: vec2<u32>, walls: bool) -> vec2<u32> {
     return vec2<u32>(first, first_at_least(first, column.y, levels.y + 1u, walls));
 }
 
+// A walk over the candidate neighbours of particle i at xi in one cell
+// list, the soil's or the walls': the columns of the block around it, in
+// each the run of the cells within its levels (`column_run`), in the CPU's
+// order of cells (neighbours::CellList). One walk serves every pass that
+// gathers: `gather_next` moves it to the next candidate.
+struct Gather {
+    b: Block,
+    levels: vec2<u32>,
+    cell: array<u32, 3>,
+    xi: array<f64, 3>,
+    // The query at the periodic image of the current cell.
+    q: array<f64, 3>,
+    // The candidate's index in the sorted list, and the end of its run.
+    k: u32,
+    end: u32,
+    walls: bool,
+    entered: bool,
+    // No candidate at all (the walls' list is empty or far).
+    done: bool,
+}
+
+fn gather(i: u32, xi: array<f64, 3>, walls: bool) -> Gather {
+    var g: Gather;
+    g.walls = walls;
+    g.xi = xi;
+    if walls {
+        g.b = block_around(i, wall_grid);
+        g.levels = levels_around(i, wall_grid);
+        g.done = g.b.empty || wall_grid.n == 0u;
+    } else {
+        g.b = block_around(i, grid);
+        g.levels = levels_around(i, grid);
+        g.done = false;
+    }
+    g.cell = g.b.lo;
+    g.entered = false;
+    return g;
+}
+
+// Moves `g` to its next candidate: true with its index in the sorted list
+// (`g.k`) and the query at its cell's image (`g.q`); false past the last.
+fn gather_next(g: ptr<function, Gather>) -> bool {
+    if (*g).entered {
+        (*g).k++;
+    } else if (*g).done {
+        return false;
+    }
+    loop {
+        if (*g).entered {
+            if (*g).k < (*g).end {
+                return true;
+            }
+            var cell = (*g).cell;
+            let more = next_cell(&cell, (*g).b);
+            (*g).cell = cell;
+            if !more {
+                return false;
+            }
+        }
+        (*g).entered = true;
+        var l: u32;
+        if (*g).walls {
+            l = linear((*g).cell, wall_grid);
+            (*g).q = query((*g).xi, (*g).cell, wall_grid);
+        } else {
+            l = linear((*g).cell, grid);
+            (*g).q = query((*g).xi, (*g).cell, grid);
+        }
+        let run = column_run(l, (*g).levels, (*g).walls);
+        (*g).k = run.x;
+        (*g).end = run.y;
+    }
+}
+
 // The x coordinate of the cell of block coordinate x.
 fn actual_x(x: u32, g: Grid) -> u32 {
     if g.periodic == 1u {
@@ -366,73 +440,52 @@ fn velocity_gradient(@builtin(global_invocation_id) id: vec3<u32>) {
         vi[a] = v[i * D + a];
     }
     var grad_v: array<f64, 9>;
-    let b = block_around(i, grid);
-    let levels = levels_around(i, grid);
-    var cell = b.lo;
-    loop {
-        let l = linear(cell, grid);
-        let q = query(xi, cell, grid);
-        let run = column_run(l, levels, false);
-        for (var k = run.x; k < run.y; k++) {
-            let j = sorted[k];
-            var xij: array<f64, 3>;
-            var r2: f64 = 0.0;
-            for (var a = 0u; a < D; a++) {
-                xij[a] = q[a] - x[j * D + a];
-                r2 = r2 + xij[a] * xij[a];
-            }
-            if !(r2 < model.support2 && r2 > 0.0) {
-                continue;
-            }
-            let r = sqrt(r2);
-            let dw = kernel_dw(model.kernel, r);
-            let volume_j = mass[j] / rho[j];
-            for (var a = 0u; a < D; a++) {
-                let vij = vi[a] - v[j * D + a];
-                for (var c = 0u; c < D; c++) {
-                    grad_v[a * D + c] = grad_v[a * D + c] + (-(vij * volume_j)) * (xij[c] * (dw / r));
-                }
-            }
+    var g = gather(i, xi, false);
+    while gather_next(&g) {
+        let j = sorted[g.k];
+        let q = g.q;
+        var xij: array<f64, 3>;
+        var r2: f64 = 0.0;
+        for (var a = 0u; a < D; a++) {
+            xij[a] = q[a] - x[j * D + a];
+            r2 = r2 + xij[a] * xij[a];
         }
-        if !next_cell(&cell, b) {
-            break;
+        if !(r2 < model.support2 && r2 > 0.0) {
+            continue;
+        }
+        let r = sqrt(r2);
+        let dw = kernel_dw(model.kernel, r);
+        let volume_j = mass[j] / rho[j];
+        for (var a = 0u; a < D; a++) {
+            let vij = vi[a] - v[j * D + a];
+            for (var c = 0u; c < D; c++) {
+                grad_v[a * D + c] = grad_v[a * D + c] + (-(vij * volume_j)) * (xij[c] * (dw / r));
+            }
         }
     }
-    let wb = block_around(i, wall_grid);
-    let wall_levels = levels_around(i, wall_grid);
-    var wcell = wb.lo;
-    loop {
-        if wb.empty || wall_grid.n == 0u {
-            break;
+    var wg = gather(i, xi, true);
+    while gather_next(&wg) {
+        let w = wall_sorted[wg.k];
+        let q = wg.q;
+        var xij: array<f64, 3>;
+        var n: array<f64, 3>;
+        var r2: f64 = 0.0;
+        for (var a = 0u; a < D; a++) {
+            xij[a] = q[a] - wall_x[w * D + a];
+            r2 = r2 + xij[a] * xij[a];
+            n[a] = wall_normal[w * D + a];
         }
-        let l = linear(wcell, wall_grid);
-        let q = query(xi, wcell, wall_grid);
-        let run = column_run(l, wall_levels, true);
-        for (var k = run.x; k < run.y; k++) {
-            let w = wall_sorted[k];
-            var xij: array<f64, 3>;
-            var n: array<f64, 3>;
-            var r2: f64 = 0.0;
-            for (var a = 0u; a < D; a++) {
-                xij[a] = q[a] - wall_x[w * D + a];
-                r2 = r2 + xij[a] * xij[a];
-                n[a] = wall_normal[w * D + a];
-            }
-            if !(r2 < model.support2 && r2 > 0.0) {
-                continue;
-            }
-            let vj = image_velocity(vi, n, wall_condition[w]);
-            let r = sqrt(r2);
-            let dw = kernel_dw(model.kernel, r);
-            for (var a = 0u; a < D; a++) {
-                let vij = vi[a] - vj[a];
-                for (var c = 0u; c < D; c++) {
-                    grad_v[a * D + c] = grad_v[a * D + c] + (-(vij * model.wall_volume)) * (xij[c] * (dw / r));
-                }
-            }
+        if !(r2 < model.support2 && r2 > 0.0) {
+            continue;
         }
-        if !next_cell(&wcell, wb) {
-            break;
+        let vj = image_velocity(vi, n, wall_condition[w]);
+        let r = sqrt(r2);
+        let dw = kernel_dw(model.kernel, r);
+        for (var a = 0u; a < D; a++) {
+            let vij = vi[a] - vj[a];
+            for (var c = 0u; c < D; c++) {
+                grad_v[a * D + c] = grad_v[a * D + c] + (-(vij * model.wall_volume)) * (xij[c] * (dw / r));
+            }
         }
     }
     for (var c = 0u; c < D * D; c++) {
@@ -530,80 +583,71 @@ fn sums(@builtin(global_invocation_id) id: vec3<u32>) {
     var grad_v: array<f64, 9>;
     var acc: array<f64, 3>;
     var neighbours = 0u;
-    let b = block_around(i, grid);
-    let levels = levels_around(i, grid);
-    var cell = b.lo;
-    loop {
-        let l = linear(cell, grid);
-        let q = query(xi, cell, grid);
-        let run = column_run(l, levels, false);
-        for (var k = run.x; k < run.y; k++) {
-            let j = sorted[k];
-            var xij: array<f64, 3>;
-            var r2: f64 = 0.0;
-            for (var a = 0u; a < D; a++) {
-                xij[a] = q[a] - x[j * D + a];
-                r2 = r2 + xij[a] * xij[a];
+    var g = gather(i, xi, false);
+    while gather_next(&g) {
+        let j = sorted[g.k];
+        let q = g.q;
+        var xij: array<f64, 3>;
+        var r2: f64 = 0.0;
+        for (var a = 0u; a < D; a++) {
+            xij[a] = q[a] - x[j * D + a];
+            r2 = r2 + xij[a] * xij[a];
+        }
+        if !(r2 < model.support2 && r2 > 0.0) {
+            continue;
+        }
+        let r = sqrt(r2);
+        let dw = kernel_dw(model.kernel, r);
+        var grad: array<f64, 3>;
+        var vij: array<f64, 3>;
+        var vx: f64 = 0.0;
+        for (var a = 0u; a < D; a++) {
+            grad[a] = xij[a] * (dw / r);
+            vij[a] = vi[a] - v[j * D + a];
+            vx = vx + vij[a] * xij[a];
+        }
+        let rho_j = rho[j];
+        let volume_j = mass[j] / rho_j;
+        let pair = (mi * model.materials + material[j]) * 2u;
+        let inv_rho2 = 1.0 / (rho_i * rho_j);
+        var pi: f64 = 0.0;
+        if model.constant_viscosity == 1u || vx < 0.0 {
+            pi = pi + pairs[pair] * vx / ((r2 + model.softening) * (rho_i + rho_j));
+        }
+        if model.riemann == 2u || (model.riemann == 1u && vx > 0.0) {
+            let c = pairs[pair + 1u];
+            let u = vx / r;
+            let p = -(0.5 * (rho_i + rho_j)) * c * u * min(model.riemann_limiter * abs(u) / c, 1.0);
+            pi = pi + p * inv_rho2;
+        }
+        let art_pair = art_i || has_art[j] != 0u;
+        var fw: f64 = 0.0;
+        if art_pair {
+            fw = pow_f64(kernel_w(model.kernel, r) * model.inv_w_dx, model.art_n);
+        }
+        let m_j = rho_j * volume_j;
+        var dot: f64 = 0.0;
+        for (var a = 0u; a < D; a++) {
+            var f = (si[a * D] + side_stress(j, a, 0u)) * grad[0];
+            for (var c = 1u; c < D; c++) {
+                f = f + (si[a * D + c] + side_stress(j, a, c)) * grad[c];
             }
-            if !(r2 < model.support2 && r2 > 0.0) {
-                continue;
-            }
-            let r = sqrt(r2);
-            let dw = kernel_dw(model.kernel, r);
-            var grad: array<f64, 3>;
-            var vij: array<f64, 3>;
-            var vx: f64 = 0.0;
-            for (var a = 0u; a < D; a++) {
-                grad[a] = xij[a] * (dw / r);
-                vij[a] = vi[a] - v[j * D + a];
-                vx = vx + vij[a] * xij[a];
-            }
-            let rho_j = rho[j];
-            let volume_j = mass[j] / rho_j;
-            let pair = (mi * model.materials + material[j]) * 2u;
-            let inv_rho2 = 1.0 / (rho_i * rho_j);
-            var pi: f64 = 0.0;
-            if model.constant_viscosity == 1u || vx < 0.0 {
-                pi = pi + pairs[pair] * vx / ((r2 + model.softening) * (rho_i + rho_j));
-            }
-            if model.riemann == 2u || (model.riemann == 1u && vx > 0.0) {
-                let c = pairs[pair + 1u];
-                let u = vx / r;
-                let p = -(0.5 * (rho_i + rho_j)) * c * u * min(model.riemann_limiter * abs(u) / c, 1.0);
-                pi = pi + p * inv_rho2;
-            }
-            let art_pair = art_i || has_art[j] != 0u;
-            var fw: f64 = 0.0;
+            f = f * inv_rho2 - grad[a] * pi;
             if art_pair {
-                fw = pow_f64(kernel_w(model.kernel, r) * model.inv_w_dx, model.art_n);
-            }
-            let m_j = rho_j * volume_j;
-            var dot: f64 = 0.0;
-            for (var a = 0u; a < D; a++) {
-                var f = (si[a * D] + side_stress(j, a, 0u)) * grad[0];
-                for (var c = 1u; c < D; c++) {
-                    f = f + (si[a * D + c] + side_stress(j, a, c)) * grad[c];
-                }
-                f = f * inv_rho2 - grad[a] * pi;
-                if art_pair {
-                    var s: f64 = 0.0;
-                    for (var c = 0u; c < D; c++) {
-                        s = s + (ri[a * D + c] + art[j * D * D + a * D + c]) * grad[c];
-                    }
-                    f = f + s * fw;
-                }
-                acc[a] = acc[a] + f * m_j;
-                dot = dot + vij[a] * grad[a];
+                var s: f64 = 0.0;
                 for (var c = 0u; c < D; c++) {
-                    grad_v[a * D + c] = grad_v[a * D + c] + (-(vij[a] * volume_j)) * grad[c];
+                    s = s + (ri[a * D + c] + art[j * D * D + a * D + c]) * grad[c];
                 }
+                f = f + s * fw;
             }
-            drho = drho + m_j * dot;
-            neighbours++;
+            acc[a] = acc[a] + f * m_j;
+            dot = dot + vij[a] * grad[a];
+            for (var c = 0u; c < D; c++) {
+                grad_v[a * D + c] = grad_v[a * D + c] + (-(vij[a] * volume_j)) * grad[c];
+            }
         }
-        if !next_cell(&cell, b) {
-            break;
-        }
+        drho = drho + m_j * dot;
+        neighbours++;
     }
 
     // The wall images (boundary::images, physics::Model::wall_pair): the
@@ -614,126 +658,114 @@ fn sums(@builtin(global_invocation_id) id: vec3<u32>) {
     let soil_acc = acc;
     var friction_normal: array<f64, 3>;
     var basal: f64 = 0.0;
-    let wb = block_around(i, wall_grid);
-    let wall_levels = levels_around(i, wall_grid);
-    var wcell = wb.lo;
     let vw = model.wall_volume;
-    loop {
-        if wb.empty || wall_grid.n == 0u {
-            break;
+    var wg = gather(i, xi, true);
+    while gather_next(&wg) {
+        let w = wall_sorted[wg.k];
+        let q = wg.q;
+        var xij: array<f64, 3>;
+        var r2: f64 = 0.0;
+        var n: array<f64, 3>;
+        for (var a = 0u; a < D; a++) {
+            xij[a] = q[a] - wall_x[w * D + a];
+            r2 = r2 + xij[a] * xij[a];
+            n[a] = wall_normal[w * D + a];
         }
-        let l = linear(wcell, wall_grid);
-        let q = query(xi, wcell, wall_grid);
-        let run = column_run(l, wall_levels, true);
-        for (var k = run.x; k < run.y; k++) {
-            let w = wall_sorted[k];
-            var xij: array<f64, 3>;
-            var r2: f64 = 0.0;
-            var n: array<f64, 3>;
-            for (var a = 0u; a < D; a++) {
-                xij[a] = q[a] - wall_x[w * D + a];
-                r2 = r2 + xij[a] * xij[a];
-                n[a] = wall_normal[w * D + a];
-            }
-            if !(r2 < model.support2 && r2 > 0.0) {
-                continue;
-            }
-            let condition = wall_condition[w];
-            let vj = image_velocity(vi, n, condition);
-            var sj = si;
-            var rj = ri;
-            if condition != NO_SLIP {
-                if condition == FRICTION {
-                    for (var a = 0u; a < D; a++) {
-                        friction_normal[a] = friction_normal[a] + n[a];
-                    }
-                }
-                let m = mirror(n);
-                let full = triple(m, si, m);
-                for (var r = 0u; r < D; r++) {
-                    for (var c = 0u; c < D; c++) {
-                        sj[r * D + c] = full[min(r, c) * D + max(r, c)];
-                    }
-                }
-                if art_i {
-                    rj = triple(m, ri, m);
-                }
-            }
-            let r = sqrt(r2);
-            let dw = kernel_dw(model.kernel, r);
-            var grad: array<f64, 3>;
-            var vij: array<f64, 3>;
-            var vx: f64 = 0.0;
-            var gx: f64 = 0.0;
-            for (var a = 0u; a < D; a++) {
-                grad[a] = xij[a] * (dw / r);
-                vij[a] = vi[a] - vj[a];
-                vx = vx + vij[a] * xij[a];
-                gx = gx + model.gravity[a] * xij[a];
-            }
-            var p: f64 = 0.0;
-            if model.hydrostatic == 1u {
-                p = rho_i * max(-gx, 0.0);
-            }
-            var pi: f64 = 0.0;
-            if model.wall_viscosity == 1u && (model.constant_viscosity == 1u || vx < 0.0) {
-                let pair = (mi * model.materials + mi) * 2u;
-                pi = pairs[pair] * vx / ((r2 + model.softening) * (rho_i + rho_i));
-            }
-            var fw: f64 = 0.0;
-            if art_i {
-                fw = pow_f64(kernel_w(model.kernel, r) * model.inv_w_dx, model.art_n);
-            }
-            let m_j = rho_i * vw;
-            var dot: f64 = 0.0;
-            for (var a = 0u; a < D; a++) {
-                var f: f64 = 0.0;
-                for (var c = 0u; c < D; c++) {
-                    var s = si[a * D + c] + sj[a * D + c];
-                    if a == c {
-                        s = s - p;
-                    }
-                    f = select(f + s * grad[c], s * grad[c], c == 0u);
-                }
-                f = f / (rho_i * rho_i);
-                if model.wall_viscosity == 1u {
-                    f = f - grad[a] * pi;
-                }
-                if art_i {
-                    var s: f64 = 0.0;
-                    for (var c = 0u; c < D; c++) {
-                        s = s + (ri[a * D + c] + rj[a * D + c]) * grad[c];
-                    }
-                    f = f + s * fw;
-                }
-                acc[a] = acc[a] + f * m_j;
-                dot = dot + vij[a] * grad[a];
-                for (var c = 0u; c < D; c++) {
-                    grad_v[a * D + c] = grad_v[a * D + c] + (-(vij[a] * vw)) * grad[c];
-                }
-            }
-            drho = drho + m_j * dot;
-            var gn: f64 = 0.0;
-            var un: f64 = 0.0;
-            for (var a = 0u; a < D; a++) {
-                gn = gn + grad[a] * n[a];
-                un = un + vi[a] * n[a];
-            }
-            if model.basal_share == 1u && condition == FRICTION {
-                basal = basal - 2.0 * vw * gn;
-            }
-            // The wall's pressure jump along n (boundary::wall_jump).
-            let u = 2.0 * un;
-            if model.riemann == 2u || (model.riemann == 1u && u > 0.0) {
-                let cs = pairs[(mi * model.materials + mi) * 2u + 1u];
-                let pj = -rho_i * cs * u * min(model.riemann_wall_limiter * abs(u) / cs, 1.0);
+        if !(r2 < model.support2 && r2 > 0.0) {
+            continue;
+        }
+        let condition = wall_condition[w];
+        let vj = image_velocity(vi, n, condition);
+        var sj = si;
+        var rj = ri;
+        if condition != NO_SLIP {
+            if condition == FRICTION {
                 for (var a = 0u; a < D; a++) {
-                    acc[a] = acc[a] + n[a] * (-vw * pj * dw / rho_i);
+                    friction_normal[a] = friction_normal[a] + n[a];
                 }
             }
+            let m = mirror(n);
+            let full = triple(m, si, m);
+            for (var r = 0u; r < D; r++) {
+                for (var c = 0u; c < D; c++) {
+                    sj[r * D + c] = full[min(r, c) * D + max(r, c)];
+                }
+            }
+            if art_i {
+                rj = triple(m, ri, m);
+            }
         }
-        if !next_cell(&wcell, wb) {
-            break;
+        let r = sqrt(r2);
+        let dw = kernel_dw(model.kernel, r);
+        var grad: array<f64, 3>;
+        var vij: array<f64, 3>;
+        var vx: f64 = 0.0;
+        var gx: f64 = 0.0;
+        for (var a = 0u; a < D; a++) {
+            grad[a] = xij[a] * (dw / r);
+            vij[a] = vi[a] - vj[a];
+            vx = vx + vij[a] * xij[a];
+            gx = gx + model.gravity[a] * xij[a];
+        }
+        var p: f64 = 0.0;
+        if model.hydrostatic == 1u {
+            p = rho_i * max(-gx, 0.0);
+        }
+        var pi: f64 = 0.0;
+        if model.wall_viscosity == 1u && (model.constant_viscosity == 1u || vx < 0.0) {
+            let pair = (mi * model.materials + mi) * 2u;
+            pi = pairs[pair] * vx / ((r2 + model.softening) * (rho_i + rho_i));
+        }
+        var fw: f64 = 0.0;
+        if art_i {
+            fw = pow_f64(kernel_w(model.kernel, r) * model.inv_w_dx, model.art_n);
+        }
+        let m_j = rho_i * vw;
+        var dot: f64 = 0.0;
+        for (var a = 0u; a < D; a++) {
+            var f: f64 = 0.0;
+            for (var c = 0u; c < D; c++) {
+                var s = si[a * D + c] + sj[a * D + c];
+                if a == c {
+                    s = s - p;
+                }
+                f = select(f + s * grad[c], s * grad[c], c == 0u);
+            }
+            f = f / (rho_i * rho_i);
+            if model.wall_viscosity == 1u {
+                f = f - grad[a] * pi;
+            }
+            if art_i {
+                var s: f64 = 0.0;
+                for (var c = 0u; c < D; c++) {
+                    s = s + (ri[a * D + c] + rj[a * D + c]) * grad[c];
+                }
+                f = f + s * fw;
+            }
+            acc[a] = acc[a] + f * m_j;
+            dot = dot + vij[a] * grad[a];
+            for (var c = 0u; c < D; c++) {
+                grad_v[a * D + c] = grad_v[a * D + c] + (-(vij[a] * vw)) * grad[c];
+            }
+        }
+        drho = drho + m_j * dot;
+        var gn: f64 = 0.0;
+        var un: f64 = 0.0;
+        for (var a = 0u; a < D; a++) {
+            gn = gn + grad[a] * n[a];
+            un = un + vi[a] * n[a];
+        }
+        if model.basal_share == 1u && condition == FRICTION {
+            basal = basal - 2.0 * vw * gn;
+        }
+        // The wall's pressure jump along n (boundary::wall_jump).
+        let u = 2.0 * un;
+        if model.riemann == 2u || (model.riemann == 1u && u > 0.0) {
+            let cs = pairs[(mi * model.materials + mi) * 2u + 1u];
+            let pj = -rho_i * cs * u * min(model.riemann_wall_limiter * abs(u) / cs, 1.0);
+            for (var a = 0u; a < D; a++) {
+                acc[a] = acc[a] + n[a] * (-vw * pj * dw / rho_i);
+            }
         }
     }
     if model.friction == 1u {
