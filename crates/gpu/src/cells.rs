@@ -18,7 +18,7 @@
 //! found on the device, and the passes over its columns are dispatched
 //! indirectly, so a build needs nothing back from the host.
 
-use super::{Gpu, Passes, WORKGROUP, source};
+use super::{Gpu, Passes, WORKGROUP, pass, source};
 use crate::layout::shader_struct;
 use talus_solver::neighbours::REACH;
 use talus_solver::space::{Real, Vector};
@@ -115,7 +115,7 @@ impl<const D: usize> DeviceCells<D> {
         let mut grid = grid::<D>(bounds, search)?;
         grid.n = n as u32;
         let cells = grid.cells as usize;
-        let src = source::<D>(include_str!("shaders/cells.wgsl"));
+        let src = source::<D>(pass::CELLS);
         Ok(Self {
             passes: gpu.passes(&src, &PASSES, 11),
             grid,

@@ -9,9 +9,9 @@
 //! round-off of their sums.
 
 use super::rates::DeviceSoil;
-use super::{Gpu, Passes, source};
+use super::{Gpu, Passes, pass, source};
 use crate::layout::shader_struct;
-use talus_sim::entrainment::{BLOCK, Entrainment};
+use talus_sim::entrainment::Entrainment;
 use talus_sim::simulation::Simulation;
 use talus_solver::space::Real;
 
@@ -60,13 +60,7 @@ impl DeviceEntrainment {
             area: layer.dx.powi(D as i32 - 1),
         };
         let columns = layer.left.len();
-        let src = format!(
-            "const BLOCK: u32 = {BLOCK}u;\n{}",
-            source::<D>(concat!(
-                include_str!("shaders/flow.wgsl"),
-                include_str!("shaders/entrainment.wgsl")
-            ))
-        );
+        let src = source::<D>(pass::ENTRAINMENT);
         Self {
             passes: gpu.passes(&src, &PASSES, 15),
             constants: gpu.buffer("layer", &[constants]),

@@ -8,7 +8,7 @@
 //! agree to the round-off of their sums.
 
 use super::rates::DeviceSoil;
-use super::{Gpu, Passes, source};
+use super::{Gpu, Passes, pass, source};
 use crate::layout::shader_struct;
 use talus_sim::hazard::{HazardMaps, Snapshot};
 use talus_sim::scene::Map;
@@ -72,10 +72,7 @@ impl DeviceHazard {
             threshold: maps.threshold,
             ..Default::default()
         };
-        let src = source::<D>(concat!(
-            include_str!("shaders/flow.wgsl"),
-            include_str!("shaders/hazard.wgsl")
-        ));
+        let src = source::<D>(pass::HAZARD);
         Self {
             passes: gpu.passes(&src, &["hazard"], 12),
             constants,

@@ -120,15 +120,34 @@ mod tests {
         assert_eq!(layouter[handle].size, *span, "{}'s layout", T::NAME);
     }
 
+    /// Every pass's source, composed as its pipeline is, parsed and
+    /// validated by naga in 2D and 3D.
+    fn modules() -> Vec<(String, naga::Module)> {
+        let mut modules = Vec::new();
+        for (name, pass) in crate::pass::ALL {
+            for source in [crate::source::<2>(pass), crate::source::<3>(pass)] {
+                let module = naga::front::wgsl::parse_str(&source)
+                    .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&source)));
+                // Valid as the device will find it (f64 everywhere).
+                let capabilities = naga::valid::Capabilities::FLOAT64;
+                naga::valid::Validator::new(naga::valid::ValidationFlags::all(), capabilities)
+                    .validate(&module)
+                    .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&source)));
+                modules.push((name.to_string(), module));
+            }
+        }
+        modules
+    }
+
+    #[test]
+    fn every_pass_is_valid_wgsl() {
+        assert_eq!(modules().len(), 10);
+    }
+
     #[test]
     fn every_shared_struct_is_laid_out_as_on_the_host() {
-        // Every pass's source holds every struct: the pair sums' compiles
-        // alone, as its pipeline does.
-        let rates = include_str!("shaders/rates.wgsl");
-        for source in [crate::source::<2>(rates), crate::source::<3>(rates)] {
-            let module = naga::front::wgsl::parse_str(&source).unwrap_or_else(|e| {
-                panic!("{}", e.emit_to_string(&source));
-            });
+        // Every pass's source holds every struct.
+        for (_, module) in modules() {
             let mut layouter = naga::proc::Layouter::default();
             layouter.update(module.to_ctx()).unwrap();
             laid_out_alike::<crate::cells::Grid>(&module, &layouter);

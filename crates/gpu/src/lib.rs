@@ -394,11 +394,43 @@ pub fn check(case: &Case) -> anyhow::Result<String> {
     Ok(gpu.name)
 }
 
-/// The WGSL source of a pass in `D` dimensions: the dimension, the shared
-/// functions (`shaders/common.wgsl`), then the pass's own.
+/// Each pass's own WGSL (`source` puts the prelude above it), as its
+/// pipeline compiles it: the pair sums' and step's passes with what they
+/// share (the terrain's functions; the flow's bindings).
+mod pass {
+    pub const CELLS: &str = include_str!("shaders/cells.wgsl");
+    pub const RATES: &str = include_str!("shaders/rates.wgsl");
+    pub const STEP: &str = concat!(
+        include_str!("shaders/step.wgsl"),
+        include_str!("shaders/terrain.wgsl")
+    );
+    pub const HAZARD: &str = concat!(
+        include_str!("shaders/flow.wgsl"),
+        include_str!("shaders/hazard.wgsl")
+    );
+    pub const ENTRAINMENT: &str = concat!(
+        include_str!("shaders/flow.wgsl"),
+        include_str!("shaders/entrainment.wgsl")
+    );
+    /// Every pass, by name.
+    #[cfg(test)]
+    pub const ALL: [(&str, &str); 5] = [
+        ("cells", CELLS),
+        ("rates", RATES),
+        ("step", STEP),
+        ("hazard", HAZARD),
+        ("entrainment", ENTRAINMENT),
+    ];
+}
+
+/// The WGSL source of a pass in `D` dimensions: the constants (the
+/// dimension, the workgroup, the entrainment's block), the structs shared
+/// with the host (`layout`), the shared functions (`shaders/common.wgsl`),
+/// then the pass's own (`pass`).
 fn source<const D: usize>(pass: &str) -> String {
+    let block = talus_sim::entrainment::BLOCK;
     format!(
-        "const D: u32 = {D}u;\nconst WORKGROUP: u32 = {WORKGROUP}u;\n{}{}\n{pass}",
+        "const D: u32 = {D}u;\nconst WORKGROUP: u32 = {WORKGROUP}u;\nconst BLOCK: u32 = {block}u;\n{}{}\n{pass}",
         layout::structs(),
         include_str!("shaders/common.wgsl")
     )

@@ -9,7 +9,7 @@
 
 use super::cells::DeviceCells;
 use super::codes::kernel_code;
-use super::{Gpu, Passes, source};
+use super::{Gpu, Passes, pass, source};
 use crate::layout::shader_struct;
 use talus_solver::boundary::friction::Contact;
 use talus_solver::boundary::{WallCondition, WallPressure, Walls};
@@ -259,7 +259,7 @@ impl<const D: usize> DeviceRates<D> {
         (n, friction, period): (usize, bool, Option<Real>),
     ) -> Result<Self, String> {
         let pairs = model.material_pairs();
-        let src = source::<D>(include_str!("shaders/rates.wgsl"));
+        let src = source::<D>(pass::RATES);
         let support = model.kernel.support();
         let constants = Constants::of(model, &pairs, walls, friction);
         Ok(Self {

@@ -15,7 +15,7 @@ use super::codes::{catch_code, fit_code, law_code};
 use super::entrainment::DeviceEntrainment;
 use super::hazard::DeviceHazard;
 use super::rates::{DeviceRates, DeviceSoil, DeviceState};
-use super::{Gpu, Passes, source};
+use super::{Gpu, Passes, pass, source};
 use crate::layout::shader_struct;
 use talus_sim::hazard::HazardMaps;
 use talus_sim::integrator::{self, Diverged, Integrator, Parameters};
@@ -239,10 +239,7 @@ impl<const D: usize> DeviceIntegrator<D> {
             constants.lo[a] = sim.lo[a];
             constants.hi[a] = sim.hi[a];
         }
-        let src = source::<D>(concat!(
-            include_str!("shaders/step.wgsl"),
-            include_str!("shaders/terrain.wgsl")
-        ));
+        let src = source::<D>(pass::STEP);
         let terrain =
             super::terrain::table(sim.site.as_ref(), params.bed_share.as_ref(), params.dx);
         let groups = (n as u32).div_ceil(super::WORKGROUP) as usize;

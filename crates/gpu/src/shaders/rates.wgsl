@@ -193,6 +193,7 @@ fn gather_next(g: ptr<function, Gather>) -> bool {
         (*g).k = run.x;
         (*g).end = run.y;
     }
+    return false;
 }
 
 // The x coordinate of the cell of block coordinate x.
