@@ -242,6 +242,9 @@ impl Session {
         dispatch(dim, Restore(payload, dir, device))
     }
 
+    /// The session of a simulation in dimension `D` (2 or 3, as `dispatch`
+    /// gives it): a const generic cannot pick an enum's variant by itself,
+    /// so `Any` names the one the box is.
     fn of<const D: usize>(stepped: Box<Stepped<D>>) -> anyhow::Result<Session> {
         let any: Box<dyn std::any::Any> = stepped;
         match D {
