@@ -51,6 +51,8 @@ impl<const D: usize> Stepper<D> {
         })
     }
 
+    /// One time step ending at `limit` or before (`Integrator::step_until`,
+    /// `DeviceIntegrator::step_until`); on divergence the diagnosis.
     pub fn step_until(&mut self, sim: &mut Simulation<D>, limit: Real) -> Result<(), Diverged> {
         match self {
             Stepper::Cpu(integrator) => integrator.step_until(sim, limit),
@@ -75,12 +77,11 @@ impl<const D: usize> Stepper<D> {
     pub fn upload(&mut self, sim: &mut Simulation<D>) -> anyhow::Result<()> {
         if let Stepper::Gpu(device) = self {
             let (gpu, integrator) = &mut **device;
-            let hazard = integrator.takes_hazard();
-            *integrator = DeviceIntegrator::new(gpu, sim).map_err(anyhow::Error::msg)?;
             anyhow::ensure!(
-                !hazard,
+                !integrator.takes_hazard(),
                 "a field case's hazard maps are taken on the device: its soil cannot be changed"
             );
+            *integrator = DeviceIntegrator::new(gpu, sim).map_err(anyhow::Error::msg)?;
         }
         Ok(())
     }
@@ -89,11 +90,9 @@ impl<const D: usize> Stepper<D> {
     /// the steps keep them elsewhere (the device's memory), before
     /// anything reads them.
     pub fn sync(&self, sim: &mut Simulation<D>, report: &mut Report) {
-        if let Stepper::Gpu(device) = self {
-            device.1.download(&device.0, sim);
-            if let Some(maps) = report.hazard_mut() {
-                device.1.download_hazard(&device.0, maps);
-            }
+        self.download(sim);
+        if let (Stepper::Gpu(device), Some(maps)) = (self, report.hazard_mut()) {
+            device.1.download_hazard(&device.0, maps);
         }
     }
 
@@ -112,7 +111,8 @@ impl<const D: usize> Stepper<D> {
         matches!(self, Stepper::Gpu(device) if device.1.takes_hazard())
     }
 
-    /// What a checkpoint keeps of the stepper: the CPU integrator's state.
+    /// What a checkpoint keeps of the stepper: the CPU integrator's state
+    /// (`resumed` takes it up).
     pub fn resume_state(&self) -> Option<integrator::Resume<D>> {
         match self {
             Stepper::Cpu(integrator) => Some(integrator.resume_state()),
@@ -120,11 +120,23 @@ impl<const D: usize> Stepper<D> {
         }
     }
 
-    /// Takes up the state a checkpoint kept (`resume_state`).
-    pub fn resume(&mut self, sim: &mut Simulation<D>, state: Option<&integrator::Resume<D>>) {
-        if let (Stepper::Cpu(integrator), Some(state)) = (self, state) {
-            integrator.resume(sim, state);
+    /// The simulation of checkpoint `c`, read from run folder `dir`, and
+    /// its stepper on `device`, taken up where the checkpoint left off (the
+    /// case checked again as a case file is).
+    pub fn resumed(
+        c: &Checkpoint<D>,
+        dir: &Path,
+        device: Device,
+    ) -> anyhow::Result<(Simulation<D>, Self)> {
+        let file = dir.join(checkpoint::FILE);
+        c.case
+            .revalidate(&format!("{} (its case)", file.display()))?;
+        let mut sim = c.simulation().map_err(anyhow::Error::msg)?;
+        let mut stepper = Stepper::new(&mut sim, device)?;
+        if let (Stepper::Cpu(integrator), Some(state)) = (&mut stepper, &c.integrator) {
+            integrator.resume(&mut sim, state);
         }
+        Ok((sim, stepper))
     }
 
     /// What `summary.json` names the device by.
@@ -148,14 +160,13 @@ pub struct Stepped<const D: usize> {
 }
 
 impl<const D: usize> Stepped<D> {
-    fn new(mut sim: Simulation<D>, device: Device) -> anyhow::Result<Box<Self>> {
-        let stepper = Stepper::new(&mut sim, device)?;
-        Ok(Box::new(Self {
+    fn of(sim: Simulation<D>, stepper: Stepper<D>) -> Box<Self> {
+        Box::new(Self {
             sim,
             stepper,
             changed: false,
             stale: false,
-        }))
+        })
     }
 
     /// The simulation as of its last step, its soil brought to the host
@@ -210,7 +221,9 @@ impl Session {
             type Output = anyhow::Result<Session>;
             fn call<const D: usize>(self) -> Self::Output {
                 let scene = Scene::build(&self.0).map_err(anyhow::Error::msg)?;
-                Session::of(Stepped::new(Simulation::<D>::new(self.0, scene), self.1)?)
+                let mut sim = Simulation::<D>::new(self.0, scene);
+                let stepper = Stepper::new(&mut sim, self.1)?;
+                Session::of(Stepped::of(sim, stepper))
             }
         }
         dispatch(case.dimension, New(case, device))
@@ -224,18 +237,8 @@ impl Session {
             type Output = anyhow::Result<Session>;
             fn call<const D: usize>(self) -> Self::Output {
                 let c = Checkpoint::<D>::decode(&self.0).map_err(anyhow::Error::msg)?;
-                let file = self.1.join(checkpoint::FILE);
-                c.case
-                    .revalidate(&format!("{} (its case)", file.display()))?;
-                let mut sim = c.simulation().map_err(anyhow::Error::msg)?;
-                let mut stepper = Stepper::new(&mut sim, self.2)?;
-                stepper.resume(&mut sim, c.integrator.as_ref());
-                Session::of(Box::new(Stepped {
-                    sim,
-                    stepper,
-                    changed: false,
-                    stale: false,
-                }))
+                let (sim, stepper) = Stepper::resumed(&c, self.1, self.2)?;
+                Session::of(Stepped::of(sim, stepper))
             }
         }
         let (dim, payload) = checkpoint::read(dir).map_err(anyhow::Error::msg)?;

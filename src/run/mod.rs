@@ -98,12 +98,7 @@ impl<'a, const D: usize> Runner<'a, D> {
     }
 
     fn resume(c: Checkpoint<D>, opts: &'a RunOptions) -> anyhow::Result<Self> {
-        let file = opts.out.join(checkpoint::FILE);
-        c.case
-            .revalidate(&format!("{} (its case)", file.display()))?;
-        let mut sim = c.simulation().map_err(anyhow::Error::msg)?;
-        let mut stepper = Stepper::new(&mut sim, opts.device)?;
-        stepper.resume(&mut sim, c.integrator.as_ref());
+        let (sim, stepper) = Stepper::resumed(&c, &opts.out, opts.device)?;
         Ok(Self {
             _lock: lock_folder(&opts.out).map_err(anyhow::Error::msg)?,
             stepper,
