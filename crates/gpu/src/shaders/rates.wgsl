@@ -121,11 +121,12 @@ fn column_run(l: u32, levels: vec2<u32>, walls: bool) -> vec2<u32> {
     return vec2<u32>(first, first_at_least(first, column.y, levels.y + 1u, walls));
 }
 
-// A walk over the candidate neighbours of particle i at xi in one cell
-// list, the soil's or the walls': the columns of the block around it, in
-// each the run of the cells within its levels (`column_run`), in the CPU's
-// order of cells (neighbours::CellList). One walk serves every pass that
-// gathers: `gather_next` moves it to the next candidate.
+// A walk over the neighbours of particle i at xi in one cell list, the
+// soil's or the walls': the candidates of the columns of the block around
+// it, in each the run of the cells within its levels (`column_run`), in the
+// CPU's order of cells (neighbours::CellList), those within the support
+// kept. One walk serves every pass that gathers: `gather_next` moves it to
+// the next neighbour.
 struct Gather {
     b: Block,
     levels: vec2<u32>,
@@ -133,9 +134,14 @@ struct Gather {
     xi: array<f64, 3>,
     // The query at the periodic image of the current cell.
     q: array<f64, 3>,
-    // The candidate's index in the sorted list, and the end of its run.
+    // The candidate's place in the sorted list, and the end of its run.
     k: u32,
     end: u32,
+    // The neighbour found (a soil or a wall particle), its offset x_i - x_j
+    // from the query and its square.
+    j: u32,
+    xij: array<f64, 3>,
+    r2: f64,
     walls: bool,
     entered: bool,
     // No candidate at all (the walls' list is empty or far).
@@ -160,8 +166,33 @@ fn gather(i: u32, xi: array<f64, 3>, walls: bool) -> Gather {
     return g;
 }
 
-// Moves `g` to its next candidate: true with its index in the sorted list
-// (`g.k`) and the query at its cell's image (`g.q`); false past the last.
+// Whether the candidate at `g.k` lies within the support (and is not the
+// particle itself), with its index, offset and squared distance in `g`.
+fn within(g: ptr<function, Gather>) -> bool {
+    var j: u32;
+    if (*g).walls {
+        j = wall_sorted[(*g).k];
+    } else {
+        j = sorted[(*g).k];
+    }
+    var xij: array<f64, 3>;
+    var r2: f64 = 0.0;
+    for (var a = 0u; a < D; a++) {
+        if (*g).walls {
+            xij[a] = (*g).q[a] - wall_x[j * D + a];
+        } else {
+            xij[a] = (*g).q[a] - x[j * D + a];
+        }
+        r2 = r2 + xij[a] * xij[a];
+    }
+    (*g).j = j;
+    (*g).xij = xij;
+    (*g).r2 = r2;
+    return r2 < model.support2 && r2 > 0.0;
+}
+
+// Moves `g` to its next neighbour: true with its index (`g.j`), offset
+// (`g.xij`) and squared distance (`g.r2`); false past the last.
 fn gather_next(g: ptr<function, Gather>) -> bool {
     if (*g).entered {
         (*g).k++;
@@ -171,7 +202,11 @@ fn gather_next(g: ptr<function, Gather>) -> bool {
     loop {
         if (*g).entered {
             if (*g).k < (*g).end {
-                return true;
+                if within(g) {
+                    return true;
+                }
+                (*g).k++;
+                continue;
             }
             var cell = (*g).cell;
             let more = next_cell(&cell, (*g).b);
@@ -443,17 +478,9 @@ fn velocity_gradient(@builtin(global_invocation_id) id: vec3<u32>) {
     var grad_v: array<f64, 9>;
     var g = gather(i, xi, false);
     while gather_next(&g) {
-        let j = sorted[g.k];
-        let q = g.q;
-        var xij: array<f64, 3>;
-        var r2: f64 = 0.0;
-        for (var a = 0u; a < D; a++) {
-            xij[a] = q[a] - x[j * D + a];
-            r2 = r2 + xij[a] * xij[a];
-        }
-        if !(r2 < model.support2 && r2 > 0.0) {
-            continue;
-        }
+        let j = g.j;
+        let xij = g.xij;
+        let r2 = g.r2;
         let r = sqrt(r2);
         let dw = kernel_dw(model.kernel, r);
         let volume_j = mass[j] / rho[j];
@@ -466,18 +493,12 @@ fn velocity_gradient(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     var wg = gather(i, xi, true);
     while gather_next(&wg) {
-        let w = wall_sorted[wg.k];
-        let q = wg.q;
-        var xij: array<f64, 3>;
+        let w = wg.j;
+        let xij = wg.xij;
+        let r2 = wg.r2;
         var n: array<f64, 3>;
-        var r2: f64 = 0.0;
         for (var a = 0u; a < D; a++) {
-            xij[a] = q[a] - wall_x[w * D + a];
-            r2 = r2 + xij[a] * xij[a];
             n[a] = wall_normal[w * D + a];
-        }
-        if !(r2 < model.support2 && r2 > 0.0) {
-            continue;
         }
         let vj = image_velocity(vi, n, wall_condition[w]);
         let r = sqrt(r2);
@@ -586,17 +607,9 @@ fn sums(@builtin(global_invocation_id) id: vec3<u32>) {
     var neighbours = 0u;
     var g = gather(i, xi, false);
     while gather_next(&g) {
-        let j = sorted[g.k];
-        let q = g.q;
-        var xij: array<f64, 3>;
-        var r2: f64 = 0.0;
-        for (var a = 0u; a < D; a++) {
-            xij[a] = q[a] - x[j * D + a];
-            r2 = r2 + xij[a] * xij[a];
-        }
-        if !(r2 < model.support2 && r2 > 0.0) {
-            continue;
-        }
+        let j = g.j;
+        let xij = g.xij;
+        let r2 = g.r2;
         let r = sqrt(r2);
         let dw = kernel_dw(model.kernel, r);
         var grad: array<f64, 3>;
@@ -662,18 +675,12 @@ fn sums(@builtin(global_invocation_id) id: vec3<u32>) {
     let vw = model.wall_volume;
     var wg = gather(i, xi, true);
     while gather_next(&wg) {
-        let w = wall_sorted[wg.k];
-        let q = wg.q;
-        var xij: array<f64, 3>;
-        var r2: f64 = 0.0;
+        let w = wg.j;
+        let xij = wg.xij;
+        let r2 = wg.r2;
         var n: array<f64, 3>;
         for (var a = 0u; a < D; a++) {
-            xij[a] = q[a] - wall_x[w * D + a];
-            r2 = r2 + xij[a] * xij[a];
             n[a] = wall_normal[w * D + a];
-        }
-        if !(r2 < model.support2 && r2 > 0.0) {
-            continue;
         }
         let condition = wall_condition[w];
         let vj = image_velocity(vi, n, condition);
