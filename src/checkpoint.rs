@@ -2,7 +2,7 @@
 //! resolved case, how many of its stages have been applied, the soil state,
 //! the clock, the report so far, the output bookkeeping and, from the CPU,
 //! where its neighbour lists were built), as
-//! `checkpoint.bin` in the run folder: the magic `TALUSCKC` (the format's
+//! `checkpoint.bin` in the run folder: the magic `TALUSCKD` (the format's
 //! version), one byte for the dimension, the CRC-32 of the payload (4 bytes,
 //! little-endian), then the payload, the state encoded by postcard (serde).
 //! Written atomically; read only when the checksum matches, so a damaged
@@ -21,7 +21,7 @@ use talus_solver::files::atomic_write;
 use talus_solver::particles::Soil;
 use talus_solver::space::Real;
 
-const MAGIC: &[u8; 8] = b"TALUSCKC";
+const MAGIC: &[u8; 8] = b"TALUSCKD";
 pub const FILE: &str = "checkpoint.bin";
 
 #[derive(Serialize, Deserialize)]

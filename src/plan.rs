@@ -10,6 +10,7 @@ use std::fmt;
 use std::time::Instant;
 use talus_sim::case::Case;
 use talus_sim::case::FrameFormat;
+use talus_sim::case::site::LayerStress;
 use talus_sim::integrator::Integrator;
 use talus_sim::scene::Scene;
 use talus_sim::simulation::Simulation;
@@ -35,9 +36,9 @@ pub struct Plan {
     /// The erodible layer's volume in particles, where the case has one.
     pub erodible_volume: Option<Real>,
     /// The layer in particles by plan column: its median thickness in
-    /// spacings, and the share of its particles in columns thinner than
-    /// `RESOLVED_LAYER`.
-    pub erodible_spacings: Option<(usize, Real)>,
+    /// spacings, and for a layer built with the case's initial stress the
+    /// share of its particles in columns thinner than `RESOLVED_LAYER`.
+    pub erodible_spacings: Option<(usize, Option<Real>)>,
     /// A layer taken by the growth rate: its volume over the columns.
     pub thin_layer_volume: Option<Real>,
 }
@@ -233,18 +234,21 @@ fn run_outputs<const D: usize>(sim: &Simulation<D>, report: &Report) -> (usize, 
     (crate::run::peak_rss() as usize, seconds)
 }
 
-/// How many spacings thick a layer of particles must be to hold on a
-/// slope below its material's critical angle: on the Mangeney incline a
-/// layer of two spacings creeps at 19 degrees (its top row, barely
-/// confined, slides on the row below), one of three fails at 22, one of
-/// four holds at both (docs/validation.md, "a layer alone on the incline").
+/// How many spacings thick a layer built with the case's initial stress
+/// (`erodible.stress = "initial_stress"`) must be to hold on a slope below
+/// its material's critical angle: on the Mangeney incline such a layer of
+/// two spacings creeps at 19 degrees (its top row, barely confined, slides
+/// on the row below), one of three fails at 22, one of four holds at both
+/// (docs/validation.md, "a layer alone on the incline"). A layer built at
+/// rest (the default) holds from one spacing (tests/erosion.rs).
 pub const RESOLVED_LAYER: usize = 4;
 
 /// The erodible layer's particles counted by plan column of dx (where they
-/// lay): the median count, and the share of the particles in columns of
-/// fewer than `RESOLVED_LAYER`. None without a layer in particles (a
-/// growth rate's particles, made during the timed steps, are not one).
-fn layer_spacings<const D: usize>(sim: &Simulation<D>) -> Option<(usize, Real)> {
+/// lay): the median count, and for a layer built with the case's initial
+/// stress the share of the particles in columns of fewer than
+/// `RESOLVED_LAYER`. None without a layer in particles (a growth rate's
+/// particles, made during the timed steps, are not one).
+fn layer_spacings<const D: usize>(sim: &Simulation<D>) -> Option<(usize, Option<Real>)> {
     if sim.entrainment.is_some() {
         return None;
     }
@@ -260,7 +264,9 @@ fn layer_spacings<const D: usize>(sim: &Simulation<D>) -> Option<(usize, Real)> 
     counts.sort_unstable();
     let median = *counts.get(counts.len() / 2)?;
     let thin: usize = counts.iter().filter(|&&n| n < RESOLVED_LAYER).sum();
-    Some((median, thin as Real / counts.iter().sum::<usize>() as Real))
+    let geostatic = sim.case().erodible().map(|e| e.stress) == Some(LayerStress::InitialStress);
+    let share = thin as Real / counts.iter().sum::<usize>() as Real;
+    Some((median, geostatic.then_some(share)))
 }
 
 impl fmt::Display for Plan {
@@ -296,16 +302,21 @@ impl fmt::Display for Plan {
             )?;
         }
         if let Some((median, thin)) = self.erodible_spacings {
-            writeln!(
-                f,
-                "    {median} spacings thick (median over its columns), {:.0} % of it in columns of fewer than {RESOLVED_LAYER}",
-                100.0 * thin
-            )?;
-            if thin > 0.5 {
+            write!(f, "    {median} spacings thick (median over its columns)")?;
+            match thin {
+                Some(thin) => writeln!(
+                    f,
+                    ", {:.0} % of it in columns of fewer than {RESOLVED_LAYER}",
+                    100.0 * thin
+                )?,
+                None => writeln!(f, ", at rest on its slope")?,
+            }
+            if thin.is_some_and(|thin| thin > 0.5) {
                 writeln!(
                     f,
-                    "    note: a layer under {RESOLVED_LAYER} spacings creeps or fails on slopes below its material's angle \
-                     (docs/validation.md): refine resolution.dx or take it by erodible.growth_rate"
+                    "    note: a layer under {RESOLVED_LAYER} spacings built with the case's initial stress creeps or fails \
+                     on slopes below its material's angle (docs/validation.md): build it at rest (erodible.stress = \"rest\"), \
+                     refine resolution.dx or take it by erodible.growth_rate"
                 )?;
             }
         }

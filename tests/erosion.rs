@@ -100,6 +100,14 @@ fn a_collapse_entrains_a_weak_layer_on_the_floor() {
             h["entrained_volume_m3"].as_f64().unwrap(),
         );
         println!("layer cohesion {cohesion} Pa: front {front} m, entrained {entrained:.3e} m^2");
+        // series.csv follows what the flow has taken: none at first, the
+        // summary's at the end.
+        let series = std::fs::read_to_string(dir.path().join("out/series.csv")).unwrap();
+        let taken: Vec<f64> = (series.lines().skip(1))
+            .map(|l| l.rsplit(',').next().unwrap().parse().unwrap())
+            .collect();
+        assert_eq!(taken[0], 0.0);
+        assert!((taken.last().unwrap() - entrained).abs() <= 1e-9 * entrained.max(1e-9));
         (front, entrained)
     };
     let (front, weak) = headline("0.0");
@@ -451,8 +459,16 @@ fn volumes_add_up(f: &serde_json::Value) -> (f64, f64, f64) {
 /// holds: docs/validation.md).
 #[test]
 fn check_says_when_a_layer_is_too_thin_to_hold_on_a_slope() {
-    for (thickness, spacings, thin) in [(0.015, 3, 1.0), (0.02, 4, 0.0)] {
-        let text = format!("{}[erodible]\nthickness = {thickness}\n", common::COLUMN_2D);
+    let geostatic = "stress = \"initial_stress\"\n";
+    for (thickness, spacings, thin, stress) in [
+        (0.015, 3, Some(1.0), geostatic),
+        (0.02, 4, Some(0.0), geostatic),
+        (0.015, 3, None, ""),
+    ] {
+        let text = format!(
+            "{}[erodible]\nthickness = {thickness}\n{stress}",
+            common::COLUMN_2D
+        );
         let plan = talus::plan::Plan::of(&common::case(&text, &[])).unwrap();
         assert_eq!(plan.erodible_spacings, Some((spacings, thin)));
         let says = plan.to_string();
@@ -462,8 +478,89 @@ fn check_says_when_a_layer_is_too_thin_to_hold_on_a_slope() {
         );
         assert_eq!(
             says.contains("note: a layer under 4 spacings"),
-            thin > 0.5,
+            thin.is_some_and(|t| t > 0.5),
+            "{says}"
+        );
+        assert_eq!(
+            says.contains("at rest on its slope"),
+            thin.is_none(),
             "{says}"
         );
     }
+}
+
+/// The Mangeney beads' layer of `thickness` m alone on a 3 m plane at
+/// `slope` degrees (`cases/mangeney2010_incline16.toml`, dx 5 mm, a column
+/// of one particle at the back wall), built with `erodible.stress =
+/// stress`, after 3 s: the share of the layer moved more than dx, and the
+/// largest mean displacement along the slope of a row of it over the
+/// plane's middle third, in spacings.
+fn layer_alone(thickness: f64, slope: f64, stress: &str) -> (f64, f64) {
+    let dx = 0.005;
+    let sets: Vec<String> = vec![
+        format!("erodible.thickness={thickness}"),
+        format!("erodible.stress=\"{stress}\""),
+        format!("column.length={dx}"),
+        format!("column.height={dx}"),
+        "domain.length=3.0".into(),
+        format!("numerics.slope_angle={slope}"),
+        format!("resolution.dx={dx}"),
+    ];
+    let case = talus::case::Case::load(
+        &common::root().join("cases/mangeney2010_incline16.toml"),
+        &sets,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let mut sim = common::simulation::<2>(case);
+    let mut integrator = Integrator::new(&sim);
+    // A layer that fails runs off the plane: what moved by then is read.
+    while sim.time < 3.0 * (1.0 - 1e-12) && integrator.step_until(&mut sim, 3.0).is_ok() {}
+    let layer: Vec<usize> = (0..sim.soil.len())
+        .filter(|&i| sim.soil.material[i] == ERODIBLE)
+        .collect();
+    let moved = layer
+        .iter()
+        .filter(|&&i| (sim.soil.x[i] - sim.soil.x0[i]).norm() > dx)
+        .count();
+    let mut rows = std::collections::BTreeMap::<i64, (f64, usize)>::new();
+    for &i in layer
+        .iter()
+        .filter(|&&i| (1.0..2.0).contains(&sim.soil.x0[i][0]))
+    {
+        let row = rows
+            .entry((sim.soil.x0[i][1] / dx).floor() as i64)
+            .or_default();
+        row.0 += sim.soil.x[i][0] - sim.soil.x0[i][0];
+        row.1 += 1;
+    }
+    let largest = rows
+        .values()
+        .map(|(s, n)| (s / *n as f64).abs() / dx)
+        .fold(0.0, f64::max);
+    (moved as f64 / layer.len() as f64, largest)
+}
+
+/// A layer of two spacings holds at the beads' repose angle, 23.5 degrees
+/// (`erodible.stress = "rest"`, `scene::rest`): over 3 s under 1 % of it
+/// moves more than dx and its rows less than 0.1 dx. Built with the case's
+/// geostatic stress, the same layer creeps at 19 degrees (its top row 4.0
+/// mm in 3 s; the slow test below).
+#[test]
+fn a_layer_of_two_spacings_rests_at_the_repose_angle() {
+    let (moved, rows) = layer_alone(0.01, 23.5, "rest");
+    assert!(moved < 0.01 && rows < 0.1, "moved {moved}, rows {rows} dx");
+}
+
+/// What the test above rests on, both ways (slow: `cargo test --release --
+/// --ignored`): the layer built with the case's initial stress creeps at 19
+/// degrees (its rows over 0.5 dx in 3 s); the one at rest fails above the
+/// material's friction angle (26 degrees against 25.5), where no stress
+/// holds it.
+#[test]
+#[ignore]
+fn a_layer_with_the_geostatic_stress_creeps_and_one_at_rest_fails_above_phi() {
+    let (_, rows) = layer_alone(0.01, 19.0, "initial_stress");
+    assert!(rows > 0.5, "geostatic: rows {rows} dx");
+    let (moved, _) = layer_alone(0.01, 26.0, "rest");
+    assert!(moved > 0.2, "at 26 degrees: moved {moved}");
 }

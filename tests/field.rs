@@ -109,7 +109,7 @@ fn frank_slide_runs_coarse_with_hazard_maps() {
     // The series carries the field columns; the front grows.
     let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
     assert!(series.starts_with(
-        "t,step,dt,kinetic_energy,max_speed,front,height_at_wall,mean_speed,moving_volume\n"
+        "t,step,dt,kinetic_energy,max_speed,front,height_at_wall,mean_speed,moving_volume,entrained_volume\n"
     ));
     let fronts: Vec<f64> = series
         .lines()

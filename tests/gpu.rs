@@ -509,6 +509,80 @@ fn a_hundred_steps_on_the_device_are_the_cpus_along_a_periodic_x() {
     check_hundred_steps::<2>(&gpu, &slab, "periodic slab");
 }
 
+/// An erodible layer built at rest (`erodible.stress = "rest"`) on the
+/// Mangeney incline at 23.5 degrees, two spacings thick under a column of
+/// one particle: run 10 ms from rest on the device and on the CPU, still
+/// at rest on both away from the end walls (its shear held elastically: a
+/// plastic strain under 1e-4, where the layer built geostatic crept with
+/// 0.2), their positions within 1 nm and stresses within 1e-4. At rest the friction's stop (a particle stopped or not by
+/// round-off) sets the velocities at 1e-5 m/s and the adaptive step with
+/// them (the clocks 3e-7 apart after 200 steps), so the two run to one
+/// time and compare each particle.
+#[test]
+fn a_layer_at_rest_on_a_slope_stays_at_rest_on_the_device_as_on_the_cpu() {
+    let layer = Case::load(
+        &common::root().join("cases/mangeney2010_incline16.toml"),
+        &[
+            "resolution.dx=0.005",
+            "erodible.thickness=0.01",
+            "column.length=0.005",
+            "column.height=0.005",
+            "domain.length=0.3",
+            "numerics.slope_angle=23.5",
+        ]
+        .map(String::from),
+    )
+    .unwrap();
+    let gpu = gpu();
+    let start = || Simulation::<2>::new(layer.clone(), Scene::build(&layer).unwrap());
+    let (mut cpu, mut device) = (start(), start());
+    let mut integrator = Integrator::new(&cpu);
+    let mut on_device = DeviceIntegrator::new(&gpu, &mut device).unwrap();
+    let end = 0.01;
+    common::run_to(&mut cpu, &mut integrator, end);
+    while device.time < end * (1.0 - 1e-12) {
+        on_device.step_until(&gpu, &mut device, end).unwrap();
+    }
+    on_device.download(&gpu, &mut device);
+    // The layer away from the end walls (within 3 cm of them it yields a
+    // little: the mirror images carry no shear), by particle id.
+    let middle = |sim: &Simulation<2>| {
+        let mut of: Vec<(u32, usize)> = (0..sim.soil.len())
+            .filter(|&i| {
+                sim.soil.material[i] == talus::particles::ERODIBLE
+                    && (0.05..0.25).contains(&sim.soil.x0[i][0])
+            })
+            .map(|i| (sim.soil.id[i], i))
+            .collect();
+        of.sort_unstable();
+        of
+    };
+    let (on_cpu, on_gpu) = (middle(&cpu), middle(&device));
+    assert_eq!(on_cpu.len(), on_gpu.len());
+    let scale = on_cpu
+        .iter()
+        .map(|&(_, i)| cpu.soil.state.sigma[i].tensor().norm())
+        .fold(0.0, Real::max);
+    for (&(id, i), &(other, k)) in on_cpu.iter().zip(&on_gpu) {
+        assert_eq!(id, other);
+        let (c, g) = (&cpu.soil.state, &device.soil.state);
+        for (s, on) in [(c, "cpu"), (g, "device")] {
+            let j = if on == "cpu" { i } else { k };
+            assert!(
+                s.v[j].norm() < 1e-3 && s.adps[j] < 1e-4,
+                "{on}: particle {id} at {} m/s, plastic strain {}",
+                s.v[j].norm(),
+                s.adps[j]
+            );
+        }
+        let dsigma = (c.sigma[i].tensor() - g.sigma[k].tensor()).norm() / scale;
+        assert!(
+            (c.x[i] - g.x[k]).norm() < 1e-9 && dsigma < 1e-4,
+            "particle {id}: stress {dsigma}"
+        );
+    }
+}
+
 /// A velocity-weakening friction inside the mass (Lucas et al. 2014, as
 /// the Frank Slide has it) needs the column to yield, and a yielding
 /// column kicked to 1 m/s is chaotic: the CPU alone, its positions moved by

@@ -112,7 +112,9 @@ impl PyCase {
         }
         if let Some((median, thin)) = plan.erodible_spacings {
             d.set_item("erodible_layer_spacings", median)?;
-            d.set_item("erodible_share_too_thin", thin)?;
+            if let Some(thin) = thin {
+                d.set_item("erodible_share_too_thin", thin)?;
+            }
         }
         if let Some(v) = plan.thin_layer_volume {
             d.set_item("erodible_volume_by_growth_rate", v)?;

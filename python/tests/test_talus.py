@@ -231,9 +231,12 @@ def test_check_and_field_rasters(tmp_path):
     facts = talus.Case.load(BUI, COARSE).check()
     assert facts["soil_particles"] == 200 and facts["steps"] > 10
     assert "erodible_layer_spacings" not in facts
-    # A layer of two spacings, too thin to hold on a slope (plan::RESOLVED_LAYER).
+    # A layer of two spacings: at rest it holds; built with the case's
+    # geostatic stress it is too thin to hold on a slope (plan::RESOLVED_LAYER).
     layer = talus.Case.load(BUI, dict(COARSE, **{"erodible.thickness": 0.02})).check()
-    assert layer["erodible_layer_spacings"] == 2 and layer["erodible_share_too_thin"] == 1.0
+    assert layer["erodible_layer_spacings"] == 2 and "erodible_share_too_thin" not in layer
+    geostatic = dict(COARSE, **{"erodible.thickness": 0.02, "erodible.stress": "initial_stress"})
+    assert talus.Case.load(BUI, geostatic).check()["erodible_share_too_thin"] == 1.0
     assert layer["erodible_volume_in_particles"] == pytest.approx(0.02 * 0.6, rel=1e-4)  # at the density after four steps
     # The Voellmy law with a pore pressure ratio, as a practitioner sets it.
     voellmy = {"law": "voellmy", "mu": 0.1, "xi": 500.0, "pore_pressure_ratio": 0.2}

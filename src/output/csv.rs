@@ -45,10 +45,12 @@ pub struct SeriesRow {
     pub mean_speed: Real,
     /// Volume of the soil moving faster than `output.rest_speed`, m^3 (m^2 in 2D).
     pub moving_volume: Real,
+    /// Volume the flow has entrained from an erodible layer so far
+    /// (`Simulation::entrained_volume`; 0 without one), m^3 (m^2 in 2D).
+    pub entrained_volume: Real,
 }
 
-pub const SERIES_HEADER: &str =
-    "t,step,dt,kinetic_energy,max_speed,front,height_at_wall,mean_speed,moving_volume";
+pub const SERIES_HEADER: &str = "t,step,dt,kinetic_energy,max_speed,front,height_at_wall,mean_speed,moving_volume,entrained_volume";
 
 pub fn write_series(path: &Path, rows: &[SeriesRow]) -> std::io::Result<()> {
     atomic_write(path, |w| {
@@ -56,7 +58,7 @@ pub fn write_series(path: &Path, rows: &[SeriesRow]) -> std::io::Result<()> {
         for r in rows {
             writeln!(
                 w,
-                "{},{},{:e},{:e},{:e},{},{},{:e},{:e}",
+                "{},{},{:e},{:e},{:e},{},{},{:e},{:e},{:e}",
                 r.t,
                 r.step,
                 r.dt,
@@ -69,7 +71,8 @@ pub fn write_series(path: &Path, rows: &[SeriesRow]) -> std::io::Result<()> {
                     r.height_at_wall.to_string()
                 },
                 r.mean_speed,
-                r.moving_volume
+                r.moving_volume,
+                r.entrained_volume
             )?;
         }
         Ok(())

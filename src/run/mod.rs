@@ -275,6 +275,7 @@ impl<'a, const D: usize> Runner<'a, D> {
             height_at_wall,
             mean_speed: sim.mean_speed(),
             moving_volume: sim.moving_volume(rest),
+            entrained_volume: sim.entrained_volume(),
         });
         write_series(&self.path("series.csv"), &self.series)?;
         let format = sim.case().output.frames;

@@ -61,7 +61,7 @@ pub struct Release {
 /// An erodible layer under the terrain's surface (`[erodible]`): its depth
 /// below the surface (exactly one of `depth`, `depth_profile`), filled with
 /// soil particles of its own material (the case's, with the keys given
-/// here) at rest under geostatic stress, which the flow mobilises through
+/// here) at rest (`stress`), which the flow mobilises through
 /// the material law and the contact; the terrain's particles lie under it.
 /// With `growth_rate` the layer is not filled: the flow takes it at the
 /// empirical rate (`entrainment`), for layers thinner than the particles
@@ -97,6 +97,25 @@ pub struct Erodible {
     /// instead of being filled with particles at t = 0.
     #[serde(default)]
     pub growth_rate: Option<Real>,
+    /// The stress the layer's particles are built with (`LayerStress`).
+    #[serde(default)]
+    pub stress: LayerStress,
+}
+
+/// The stress a layer in particles starts from (`erodible.stress`).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, Default, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum LayerStress {
+    /// At rest on its slope (`scene::rest_stress`): the shear and normal
+    /// stress of the slope's equilibrium, and the stresses along and across
+    /// it furthest inside the material's cone, so that a layer holds up to
+    /// the friction angle (docs/PHYSICS.md, "A static layer on a slope").
+    #[default]
+    Rest,
+    /// The case's `[initial_stress]`, as the mass above it (geostatic about
+    /// the vertical, with no shear: on a slope it must yield to carry its
+    /// own weight).
+    InitialStress,
 }
 
 impl Erodible {

@@ -24,10 +24,12 @@
 //! local origin is needed.
 
 use super::layer::{TerrainParticles, plan_lattice};
+use super::rest::rest_stress;
 use super::{Scene, initial_stress};
-use crate::case::site::{Release, Terrain};
+use crate::case::site::{LayerStress, Release, Terrain};
 use crate::case::{Case, check_friction_value};
 use crate::terrain::bed::Bed;
+use crate::terrain::field::normal;
 use crate::terrain::friction_map::FrictionMap;
 use crate::terrain::raster::Raster;
 use talus_solver::boundary::Walls;
@@ -186,7 +188,10 @@ fn friction_map<const D: usize>(
 /// bed up to the top, at rest, with the case's initial stress (geostatic:
 /// `sigma_v = -g` times the overburden's mass per area, `sigma_h = K0
 /// sigma_v`; or zero): the erodible layer's particles (material 1) below
-/// the release's bed, the release's (material 0) above it, on one spacing.
+/// the release's bed, at rest on the slope of the layer's top
+/// (`scene::rest_stress`, the overburden's mass per area of that slope) or
+/// with the case's initial stress (`erodible.stress`), the release's
+/// (material 0) above it, on one spacing.
 /// Also returns the release's thickness integrated over the lattice columns
 /// (its volume as the lattice samples it) and the highest point of its top
 /// surface.
@@ -204,6 +209,12 @@ fn fill<const D: usize>(
     let mut soil = Soil::default();
     let mut volume = 0.0;
     let mut top_point = [0.0, 0.0, Real::NEG_INFINITY];
+    // The layer's top, whose slope a layer at rest takes (`erodible.stress`).
+    let rest = case
+        .erodible()
+        .is_some_and(|e| e.stress == LayerStress::Rest);
+    let top = |p: &Vector<D>| bed.release_at(p).map(|(b, _)| b);
+    let step = bed.normal_step(dx);
     plan_lattice(lo, hi, dx, |plan| {
         let (Some((base, t)), Some((floor, _))) = (bed.release_at(&plan), bed.erodible_at(&plan))
         else {
@@ -218,6 +229,7 @@ fn fill<const D: usize>(
         let count = column_count(floor, base + t.max(0.0), dx);
         let layer = column_count(floor, base, dx).min(count);
         let above = (count - layer) as Real * dx;
+        let slope = (layer > 0 && rest).then(|| normal(&top, &plan, step));
         for k in 0..count {
             let mut x = plan;
             x[up] = floor + (k as Real + 0.5) * dx;
@@ -230,7 +242,13 @@ fn fill<const D: usize>(
                 let own = (layer - k) as Real * dx - 0.5 * dx;
                 (ERODIBLE, eroded, [(released, above), (eroded, own)])
             };
-            let sigma = initial_stress::<D>(&case.initial_stress, g, &over);
+            let sigma = match slope {
+                Some(n) if material == ERODIBLE => {
+                    let weight = (released * above + eroded * over[1].1) * n[up];
+                    rest_stress(&case.gravity::<D>(), &n, weight)
+                }
+                _ => initial_stress::<D>(&case.initial_stress, g, &over),
+            };
             soil.push(x, density, density * dx.powi(D as i32), sigma, material);
         }
     });

@@ -6,6 +6,7 @@
 
 pub mod field;
 pub mod layer;
+pub mod rest;
 pub mod tank;
 
 use crate::case::{Case, InitialState, InitialStress, Setup};

@@ -3,9 +3,12 @@
 //! `layers` spacings outside the tank (floor, end walls, and the side walls
 //! at y = 0 and y = width in 3D).
 
+use super::rest::{rest_stress, row_loads};
 use super::{Scene, initial_stress};
+use crate::case::site::LayerStress;
 use crate::case::{Case, Column, Domain};
 use talus_solver::boundary::Walls;
+use talus_solver::kernel::Kernel;
 use talus_solver::particles::ERODIBLE;
 use talus_solver::particles::Soil;
 use talus_solver::space::{Real, Vector, indices};
@@ -72,7 +75,8 @@ fn lattice<const D: usize>(lo: Vector<D>, hi: Vector<D>, dx: Real, mut f: impl F
 /// normal to the floor); on an erodible layer (`erodible.thickness`) the
 /// column stands on the layer, whose particles (material 1) fill the
 /// floor's whole length under it, with the column's weight on them where
-/// it stands. A layer taken by the growth rate lies under the floor
+/// it stands, at rest on the floor's slope (`scene::rest_stress`) or with
+/// the case's initial stress (`erodible.stress`). A layer taken by the growth rate lies under the floor
 /// (`entrainment`): the column stands on the floor.
 fn soil<const D: usize>(case: &Case, column: &Column, domain: &Domain) -> Soil<D> {
     let dx = case.resolution.dx;
@@ -87,18 +91,38 @@ fn soil<const D: usize>(case: &Case, column: &Column, domain: &Domain) -> Soil<D
         .map_or(0.0, |t| (t / dx).round());
     let base = levels * dx;
     let column_extent = extent::<D>(column);
-    if let (Some(m), Some(_)) = (case.erodible_material(), resolved) {
+    if let (Some(m), Some(layer)) = (case.erodible_material(), resolved) {
         let mut extent = interior::<D>(domain);
         extent[D - 1] = base;
+        let floor = Vector::<D>::from_fn(|a, _| if a == D - 1 { 1.0 } else { 0.0 });
+        let kernel = Kernel::new(case.numerics.kernel, case.resolution.h_over_dx * dx, D);
+        let layers = case.boundary.layers.expect("resolved");
+        let rows = row_loads::<D>(
+            &kernel,
+            dx,
+            levels as usize,
+            layers,
+            case.boundary.wall_pressure,
+        );
         lattice(Vector::<D>::zeros(), extent, dx, |x| {
             let under_column = (0..D - 1).all(|a| x[a] < column_extent[a]);
             let over = if under_column { h } else { 0.0 };
             let own = base - x[D - 1];
-            let sigma = initial_stress::<D>(
-                &case.initial_stress,
-                g,
-                &[(released, over), (m.density, own)],
-            );
+            // Under the column the continuum's weight; in the open the
+            // rows' own balance (`rest::row_loads`).
+            let weight = if under_column {
+                released * over + m.density * own
+            } else {
+                m.density * dx * rows[(x[D - 1] / dx) as usize]
+            };
+            let sigma = match layer.stress {
+                LayerStress::Rest => rest_stress(&case.gravity::<D>(), &floor, weight),
+                LayerStress::InitialStress => initial_stress::<D>(
+                    &case.initial_stress,
+                    g,
+                    &[(released, over), (m.density, own)],
+                ),
+            };
             soil.push(x, m.density, m.density * dx.powi(D as i32), sigma, ERODIBLE);
         });
     }
