@@ -106,10 +106,10 @@ pub struct Erodible {
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, Default, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum LayerStress {
-    /// At rest on its slope (`scene::rest_stress`): the shear and normal
+    /// At rest on its slope (`scene::rest`): the shear and normal
     /// stress of the slope's equilibrium, and the stresses along and across
     /// it furthest inside the material's cone, so that a layer holds up to
-    /// the friction angle (docs/PHYSICS.md, "A static layer on a slope").
+    /// the friction angle (docs/PHYSICS.md, "The layer talus builds").
     #[default]
     Rest,
     /// The case's `[initial_stress]`, as the mass above it (geostatic about

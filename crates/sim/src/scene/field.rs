@@ -244,7 +244,8 @@ fn fill<const D: usize>(
             };
             let sigma = match slope {
                 Some(n) if material == ERODIBLE => {
-                    let weight = (released * above + eroded * over[1].1) * n[up];
+                    // The overburden's mass per area of the slope.
+                    let weight = over.iter().map(|&(rho, t)| rho * t).sum::<Real>() * n[up];
                     rest_stress(&case.gravity::<D>(), &n, weight)
                 }
                 _ => initial_stress::<D>(&case.initial_stress, g, &over),
