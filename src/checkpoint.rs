@@ -1,8 +1,9 @@
 //! Checkpoints: everything a run needs to continue bit-identically (the
 //! resolved case, how many of its stages have been applied, the soil state,
 //! the clock, the report so far, the output bookkeeping and, from the CPU,
-//! where its neighbour lists were built), as
-//! `checkpoint.bin` in the run folder: the magic `TALUSCKD` (the format's
+//! where its neighbour lists were built and the rates its next step starts
+//! from), as
+//! `checkpoint.bin` in the run folder: the magic `TALUSCKE` (the format's
 //! version), one byte for the dimension, the CRC-32 of the payload (4 bytes,
 //! little-endian), then the payload, the state encoded by postcard (serde).
 //! Written atomically; read only when the checksum matches, so a damaged
@@ -21,7 +22,7 @@ use talus_solver::files::atomic_write;
 use talus_solver::particles::Soil;
 use talus_solver::space::Real;
 
-const MAGIC: &[u8; 8] = b"TALUSCKD";
+const MAGIC: &[u8; 8] = b"TALUSCKE";
 pub const FILE: &str = "checkpoint.bin";
 
 #[derive(Serialize, Deserialize)]
@@ -45,8 +46,8 @@ pub struct Checkpoint<const D: usize> {
     pub entrainment: Option<Entrainment>,
     /// Wall seconds of all earlier segments of the run.
     pub wall_seconds: Real,
-    /// The CPU integrator's state (`integrator::Resume`); none from the
-    /// device, which keeps no lists.
+    /// The stepper's state (`integrator::Resume`): the CPU's lists and
+    /// either device's rates the next half step is predicted from.
     pub integrator: Option<Resume<D>>,
 }
 

@@ -72,16 +72,20 @@ impl<const D: usize> Stepper<D> {
     }
 
     /// After `sim`'s soil was changed on the host (velocities, stresses), the
-    /// device takes it up: its buffers made anew from `sim` (the CPU reads
-    /// `sim` itself).
+    /// stepper takes it up: the device's buffers made anew from `sim`, the
+    /// CPU's rates carried from the last step dropped (it reads `sim`
+    /// itself).
     pub fn upload(&mut self, sim: &mut Simulation<D>) -> anyhow::Result<()> {
-        if let Stepper::Gpu(device) = self {
-            let (gpu, integrator) = &mut **device;
-            anyhow::ensure!(
-                !integrator.takes_hazard(),
-                "a field case's hazard maps are taken on the device: its soil cannot be changed"
-            );
-            *integrator = DeviceIntegrator::new(gpu, sim).map_err(anyhow::Error::msg)?;
+        match self {
+            Stepper::Cpu(integrator) => integrator.soil_changed(),
+            Stepper::Gpu(device) => {
+                let (gpu, integrator) = &mut **device;
+                anyhow::ensure!(
+                    !integrator.takes_hazard(),
+                    "a field case's hazard maps are taken on the device: its soil cannot be changed"
+                );
+                *integrator = DeviceIntegrator::new(gpu, sim).map_err(anyhow::Error::msg)?;
+            }
         }
         Ok(())
     }
@@ -111,12 +115,13 @@ impl<const D: usize> Stepper<D> {
         matches!(self, Stepper::Gpu(device) if device.1.takes_hazard())
     }
 
-    /// What a checkpoint keeps of the stepper: the CPU integrator's state
-    /// (`resumed` takes it up).
-    pub fn resume_state(&self) -> Option<integrator::Resume<D>> {
+    /// What a checkpoint of `sim` keeps of the stepper (`resumed` takes it
+    /// up): the CPU integrator's state, or the device's rates its next half
+    /// step is predicted from (it keeps no lists).
+    pub fn resume_state(&self, sim: &Simulation<D>) -> Option<integrator::Resume<D>> {
         match self {
             Stepper::Cpu(integrator) => Some(integrator.resume_state()),
-            Stepper::Gpu(_) => None,
+            Stepper::Gpu(device) => Some(device.1.resume_state(&device.0, sim)),
         }
     }
 
@@ -133,8 +138,13 @@ impl<const D: usize> Stepper<D> {
             .revalidate(&format!("{} (its case)", file.display()))?;
         let mut sim = c.simulation().map_err(anyhow::Error::msg)?;
         let mut stepper = Stepper::new(&mut sim, device)?;
-        if let (Stepper::Cpu(integrator), Some(state)) = (&mut stepper, &c.integrator) {
-            integrator.resume(&mut sim, state);
+        match (&mut stepper, &c.integrator) {
+            (Stepper::Cpu(integrator), Some(state)) => integrator.resume(&mut sim, state),
+            (Stepper::Gpu(device), Some(state)) => {
+                let (gpu, integrator) = &mut **device;
+                integrator.resume(gpu, state);
+            }
+            _ => {}
         }
         Ok((sim, stepper))
     }

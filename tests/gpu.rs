@@ -980,8 +980,10 @@ fn a_checkpoint_written_on_one_device_resumes_on_the_other() {
         device.step_until(&gpu, &mut sim, end).unwrap();
     }
     device.download(&gpu, &mut sim);
-    let mut resumed = common::through_checkpoint(&sim);
+    let state = Some(device.resume_state(&gpu, &sim));
+    let (mut resumed, _, state) = common::through_file(&sim, &Report::new(&sim), state);
     let mut integrator = Integrator::new(&resumed);
+    integrator.resume(&mut resumed, &state.unwrap());
     for _ in 0..30 {
         integrator.step(&mut resumed).unwrap();
     }
@@ -997,8 +999,10 @@ fn a_checkpoint_written_on_one_device_resumes_on_the_other() {
     for _ in 0..30 {
         integrator.step(&mut sim).unwrap();
     }
-    let mut resumed = common::through_checkpoint(&sim);
+    let state = Some(integrator.resume_state());
+    let (mut resumed, _, state) = common::through_file(&sim, &Report::new(&sim), state);
     let mut device = DeviceIntegrator::new(&gpu, &mut resumed).unwrap();
+    device.resume(&gpu, &state.unwrap());
     for _ in 0..30 {
         device.step_until(&gpu, &mut resumed, end).unwrap();
     }

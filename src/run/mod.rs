@@ -132,7 +132,7 @@ impl<'a, const D: usize> Runner<'a, D> {
             lost_volume: sim.lost_volume,
             entrainment: sim.entrainment.clone(),
             wall_seconds: wall,
-            integrator: self.stepper.resume_state(),
+            integrator: self.stepper.resume_state(&self.sim),
         }
         .write(&self.opts.out)
         .context("writing the checkpoint")

@@ -214,7 +214,7 @@ pub fn through_checkpoint_with<const D: usize>(
 
 /// `sim`, its `report` and an integrator's state through the checkpoint
 /// file and back.
-fn through_file<const D: usize>(
+pub fn through_file<const D: usize>(
     sim: &Simulation<D>,
     report: &Report,
     integrator: Option<Resume<D>>,

@@ -16,7 +16,7 @@ use talus_solver::boundary::{WallCondition, WallPressure, Walls};
 use talus_solver::dissipation::{MaterialPairs, RiemannPairs, Viscosity};
 use talus_solver::material::DruckerPrager;
 use talus_solver::particles::{Soil, State};
-use talus_solver::physics::{Model, Rate};
+use talus_solver::physics::{Carried, Model, Rate};
 use talus_solver::space::{Matrix, Real, Sym3, Vector};
 
 shader_struct! {
@@ -102,6 +102,30 @@ impl Constants {
 /// neighbour count.
 const fn stride(d: usize) -> usize {
     2 + d * d + d
+}
+
+/// The rates of a rates buffer's values (`stride` a particle).
+fn rates_of<const D: usize>(values: &[f64]) -> Vec<Rate<D>> {
+    let rate = |r: &[f64]| Rate {
+        drho: r[0],
+        grad_v: Matrix::<D>::from_row_slice(&r[1..1 + D * D]),
+        acc: Vector::<D>::from_column_slice(&r[1 + D * D..1 + D * D + D]),
+        neighbours: r[1 + D * D + D] as u32,
+    };
+    values.chunks_exact(stride(D)).map(rate).collect()
+}
+
+/// A rates buffer's values of `rates` (`rates_of`'s inverse).
+fn values_of<const D: usize>(rates: &[Rate<D>]) -> Vec<f64> {
+    let row_major = |r: &Rate<D>| r.grad_v.transpose().iter().copied().collect::<Vec<f64>>();
+    let each = |r: &Rate<D>| {
+        let mut v = vec![r.drho];
+        v.extend(row_major(r));
+        v.extend(r.acc.iter());
+        v.push(r.neighbours as f64);
+        v
+    };
+    rates.iter().flat_map(each).collect()
 }
 
 /// The wall particles on the device and their cell list (built once the
@@ -235,6 +259,9 @@ pub struct DeviceRates<const D: usize> {
     art: wgpu::Buffer,
     has_art: wgpu::Buffer,
     pub(crate) rate: wgpu::Buffer,
+    /// The rates of the evaluation before the last (`keep_older`), which
+    /// the half step's prediction takes (`integrator::Predictor`).
+    pub(crate) older: wgpu::Buffer,
     pub(crate) contact: wgpu::Buffer,
     rheology: wgpu::Buffer,
     gradient: wgpu::Buffer,
@@ -273,6 +300,7 @@ impl<const D: usize> DeviceRates<D> {
             art: gpu.empty::<f64>("art", n * D * D),
             has_art: gpu.empty::<u32>("has art", n),
             rate: gpu.empty::<f64>("rate", n * stride(D)),
+            older: gpu.empty::<f64>("older rates", n * stride(D)),
             contact: gpu.empty::<f64>("contact", n * (D + 1)),
             rheology: gpu.buffer("rheology", &rheology_table(model.materials)),
             gradient: gpu.empty::<f64>("velocity gradient", n * D * D),
@@ -344,20 +372,56 @@ impl<const D: usize> DeviceRates<D> {
         }
     }
 
+    /// Records into `encoder` the copy of the last evaluation's rates into
+    /// the older ones, before the next evaluation writes over them.
+    pub(crate) fn keep_older(&self, encoder: &mut wgpu::CommandEncoder) {
+        encoder.copy_buffer_to_buffer(&self.rate, 0, &self.older, 0, self.older.size());
+    }
+
+    /// The older rates (`keep_older`), read back by particle index.
+    pub(crate) fn read_older(&self, gpu: &Gpu) -> Vec<Rate<D>> {
+        rates_of(&gpu.read::<f64>(&self.older, self.n * stride(D)))
+    }
+
+    /// The largest kinematic viscosity of mu(I) in the last evaluation
+    /// (none without it), m^2/s.
+    pub(crate) fn max_viscosity(&self, gpu: &Gpu) -> Real {
+        if !self.mu_i {
+            return 0.0;
+        }
+        let values: Vec<f64> = gpu.read(&self.viscous, self.n * (D * D + 1));
+        let nu = values.chunks_exact(D * D + 1).map(|v| v[D * D]);
+        nu.fold(0.0, Real::max)
+    }
+
+    /// Takes up an evaluation kept by index (`read`'s inverse, a
+    /// checkpoint's) and the older rates: with mu(I) every particle's
+    /// kinematic viscosity the evaluation's largest, which is all the step
+    /// reads of it (the time step's least, `step.wgsl`).
+    pub(crate) fn write(&self, gpu: &Gpu, carried: &Carried<D>, older: Option<&[Rate<D>]>) {
+        gpu.write(&self.rate, &values_of(&carried.rates));
+        if let Some(older) = older {
+            gpu.write(&self.older, &values_of(older));
+        }
+        if self.friction {
+            let values = carried.contacts.iter();
+            let values = values.flat_map(|c| c.push.iter().copied().chain([c.basal]));
+            gpu.write(&self.contact, &values.collect::<Vec<f64>>());
+        }
+        if self.mu_i {
+            let mut values = vec![0.0; self.n * (D * D + 1)];
+            for v in values.chunks_exact_mut(D * D + 1) {
+                v[D * D] = carried.max_kinematic_viscosity;
+            }
+            gpu.write(&self.viscous, &values);
+        }
+    }
+
     /// The rates and, with friction walls, the contacts of the last
     /// evaluation, read back by particle index.
     pub(crate) fn read(&self, gpu: &Gpu) -> (Vec<Rate<D>>, Vec<Contact<D>>) {
         let n = self.n;
-        let values: Vec<f64> = gpu.read(&self.rate, n * stride(D));
-        let rates = values
-            .chunks_exact(stride(D))
-            .map(|r| Rate {
-                drho: r[0],
-                grad_v: Matrix::<D>::from_row_slice(&r[1..1 + D * D]),
-                acc: Vector::<D>::from_column_slice(&r[1 + D * D..1 + D * D + D]),
-                neighbours: r[1 + D * D + D] as u32,
-            })
-            .collect();
+        let rates = rates_of(&gpu.read::<f64>(&self.rate, n * stride(D)));
         let contacts = if self.friction {
             let values: Vec<f64> = gpu.read(&self.contact, n * (D + 1));
             values

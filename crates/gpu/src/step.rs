@@ -1,8 +1,10 @@
 //! The whole time step on the device (`shaders/step.wgsl`), the midpoint
 //! scheme of `integrator` pass for pass: the rates at the step's start
-//! (`rates`), the stable time step (a reduction: its one number comes back
+//! where the last two half steps' do not hold (`integrator::Predictor`),
+//! the stable time step (a reduction: its one number comes back
 //! to the host, which lands the clock on stage and output times as the CPU
-//! does), the half step, the rates there, the full step, the tank's contact
+//! does), the half step predicted from the last two evaluations, the
+//! rates there, the full step, the tank's contact
 //! and the check of the new state (the first bad particle's index comes
 //! back). The soil stays on the device between steps; `download` brings
 //! it back for frames, series and checkpoints.
@@ -18,9 +20,10 @@ use super::rates::{DeviceRates, DeviceSoil, DeviceState};
 use super::{Gpu, Passes, pass, source};
 use crate::layout::shader_struct;
 use talus_sim::hazard::HazardMaps;
-use talus_sim::integrator::{self, Diverged, Integrator, Parameters};
+use talus_sim::integrator::{self, Diverged, Integrator, Parameters, Prediction, Resume};
 use talus_sim::simulation::Simulation;
 use talus_solver::material::DruckerPrager;
+use talus_solver::physics::Carried;
 use talus_solver::space::{Real, Vector};
 
 shader_struct! {
@@ -40,6 +43,7 @@ shader_struct! {
         dt: f64,
         keep_half: f64,
         keep_full: f64,
+        predict: f64,
         time: f64,
         limit: f64,
         next_stage: f64,
@@ -135,6 +139,10 @@ pub struct DeviceIntegrator<const D: usize> {
     friction_walls: bool,
     /// Whether the normal loads have been started (the first step's push).
     loads_started: bool,
+    /// The times of the last evaluation and the one before
+    /// (`integrator::Predictor`), while their rates hold for the soil as
+    /// it is.
+    evaluated: (Option<Real>, Option<Real>),
     stages_applied: usize,
     /// A field case's hazard maps, where the device takes them.
     hazard: Option<DeviceHazard>,
@@ -245,7 +253,7 @@ impl<const D: usize> DeviceIntegrator<D> {
         let groups = (n as u32).div_ceil(super::WORKGROUP) as usize;
         let integrator = Self {
             rates,
-            passes: gpu.passes(&src, &PASSES, 23),
+            passes: gpu.passes(&src, &PASSES, 24),
             constants,
             constants_buffer: gpu.buffer("step", &[constants]),
             materials: gpu.buffer("materials", &material_table(&sim.materials)),
@@ -261,6 +269,7 @@ impl<const D: usize> DeviceIntegrator<D> {
             result: gpu.empty::<f64>("result", 3),
             n,
             loads_started: !friction_walls || sim.soil.load.len() == n,
+            evaluated: (None, None),
             friction_walls,
             stages_applied: sim.stages.applied(),
             cover_every: cover_every(&params, h, BAND * sim.kernel.support()),
@@ -306,6 +315,7 @@ impl<const D: usize> DeviceIntegrator<D> {
                 &self.result,
                 &self.rates.viscous,
                 &self.terrain,
+                &self.rates.older,
             ],
         )
     }
@@ -359,14 +369,26 @@ impl<const D: usize> DeviceIntegrator<D> {
             gpu.write(&self.materials, &material_table(&sim.materials));
             self.rates
                 .set_materials(gpu, &Integrator::model(&self.params, sim));
+            self.evaluated = (None, None);
         }
         self.set_law(sim);
+        let start = sim.time;
+        let fresh = self.evaluated.0.is_none();
+        if fresh {
+            self.evaluated = (Some(start), None);
+        }
+        self.constants.predict = match self.evaluated {
+            (Some(newer), Some(older)) if newer < start => (start - newer) / (newer - older),
+            _ => 0.0,
+        };
         self.constants.time = sim.time;
         self.constants.limit = limit;
         self.constants.next_stage = sim.stages.next_time().unwrap_or(Real::INFINITY);
         gpu.write(&self.constants_buffer, &[self.constants]);
         let mut encoder = gpu.encoder();
-        self.rates.record(gpu, &mut encoder, &self.soil, &self.a);
+        if fresh {
+            self.rates.record(gpu, &mut encoder, &self.soil, &self.a);
+        }
         if !self.loads_started {
             self.record(gpu, &mut encoder, &[Pass::StartLoads]);
             self.loads_started = true;
@@ -377,6 +399,7 @@ impl<const D: usize> DeviceIntegrator<D> {
             &mut encoder,
             &[TimeStep, ReduceTimeStep, FinalTimeStep, HalfStep],
         );
+        self.rates.keep_older(&mut encoder);
         self.rates.record(gpu, &mut encoder, &self.soil, &self.b);
         self.record(
             gpu,
@@ -413,6 +436,10 @@ impl<const D: usize> DeviceIntegrator<D> {
             return Err(Diverged(format!("time step is {dt} at t = {}", sim.time)));
         }
         let left = bad != u32::MAX as f64 && self.leave_terrain_or_stop(gpu, sim)?;
+        if !left {
+            // (Where particles left, the buffers were made anew for the rest.)
+            self.evaluated = (Some(start + 0.5 * dt), self.evaluated.0);
+        }
         std::mem::swap(&mut self.a, &mut self.b);
         sim.time = if lands_on >= 0.0 {
             lands_on
@@ -535,6 +562,50 @@ impl<const D: usize> DeviceIntegrator<D> {
         if let Some(hazard) = &self.hazard {
             hazard.download(gpu, maps);
         }
+    }
+
+    /// What a checkpoint of `sim` keeps of the device's step
+    /// (`Integrator::resume_state`): the rates the next half step is
+    /// predicted from, read back; no neighbour lists (it keeps none).
+    pub fn resume_state(&self, gpu: &Gpu, sim: &Simulation<D>) -> Resume<D> {
+        Resume {
+            neighbours: None,
+            reordered: sim.steps,
+            prediction: self.prediction(gpu),
+        }
+    }
+
+    /// Takes up the rates a checkpoint kept (`resume_state`), where they
+    /// are the soil's.
+    pub fn resume(&mut self, gpu: &Gpu, state: &Resume<D>) {
+        let Some(p) = &state.prediction else { return };
+        let (carried, newer) = &p.newer;
+        if carried.rates.len() == self.n {
+            let older = p.older.as_ref().map(|(rates, _)| rates.as_slice());
+            self.rates.write(gpu, carried, older);
+            self.evaluated = (Some(*newer), p.older.as_ref().map(|(_, at)| *at));
+        }
+    }
+
+    /// The rates the next half step is predicted from (`Prediction`);
+    /// none where the next step evaluates them at its start.
+    fn prediction(&self, gpu: &Gpu) -> Option<Prediction<D>> {
+        let (Some(newer), older) = self.evaluated else {
+            return None;
+        };
+        let (rates, contacts) = self.rates.read(gpu);
+        let max_kinematic_viscosity = self.rates.max_viscosity(gpu);
+        Some(Prediction {
+            newer: (
+                Carried {
+                    rates,
+                    contacts,
+                    max_kinematic_viscosity,
+                },
+                newer,
+            ),
+            older: older.map(|at| (self.rates.read_older(gpu), at)),
+        })
     }
 
     /// Brings the device's soil back into `sim` (the state of its clock),

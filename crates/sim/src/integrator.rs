@@ -1,19 +1,29 @@
 //! Time stepping: explicit, second order (docs/PHYSICS.md section 8).
 //!
-//! A symplectic midpoint scheme (the "symplectic" integrator of DualSPHysics,
-//! Monaghan 2005) advancing velocity, position, density and stress together:
+//! A midpoint scheme advancing velocity, position, density and stress
+//! together, one evaluation of the rates a step: the half step is predicted
+//! with the rates of the last two half steps extrapolated to the step's
+//! start (a predictor-corrector),
 //!
 //! ```text
-//! y_h     = y_n + dt/2 f(y_n)                 (half step, all fields)
+//! f_n     = (1 + c) f(y_{h-1}) - c f(y_{h-2}),  c = dt_{n-1}/(dt_{n-1} + dt_{n-2})
+//! y_h     = y_n + dt/2 f_n                     (half step, all fields)
 //! v_{n+1} = v_n + dt a(y_h);   rho, sigma likewise with their rates at y_h
 //! x_{n+1} = x_n + dt (v_n + v_{n+1}) / 2
 //! ```
 //!
-//! After each stress update the stress is returned to the admissible region
-//! (tension cracking, then the return to the yield surface). The time step is
-//! `dt = min(C h/(c_s + |v_i|), C_f sqrt(h/|a_i|))` over the soil (and the
-//! viscous limit of mu(I)), from the rates at the start of the step, and
-//! never steps past a stage time or an output time.
+//! `f_n` is `f(y_n)` to O(dt^2), so the step is second order as the midpoint
+//! scheme evaluating `f(y_n)` is, at half its cost; for a wave it damps
+//! what that scheme lets grow (`|g| < 1` on the imaginary axis up to
+//! `|lambda dt| = 0.77`; docs/PHYSICS.md section 8). Where the last step's
+//! rates do not hold for the soil as it is (the first step, a stage's new
+//! material, particles made or removed, the soil changed from Python),
+//! `f(y_n)` is evaluated and taken. After each stress update the stress is
+//! returned to the admissible region (tension cracking, then the return to
+//! the yield surface). The time step is `dt = min(C h/(c_s + |v_i|), C_f
+//! sqrt(h/|a_i|))` over the soil (and the viscous limit of mu(I)), from the
+//! last evaluation's rates, and never steps past a stage time or an output
+//! time.
 
 use crate::case::{Case, Setup};
 use crate::contact;
@@ -28,8 +38,8 @@ use talus_solver::friction_law::FrictionLaw;
 use talus_solver::kernel::Kernel;
 use talus_solver::neighbours::{CellList, NeighbourList, Reference};
 use talus_solver::particles::{Soil, State};
-use talus_solver::physics::Buffers;
 use talus_solver::physics::{ArtificialStress, Model, Neighbourhood, Rate};
+use talus_solver::physics::{Buffers, Carried};
 use talus_solver::space::{Real, Sym3, Vector};
 
 /// Why a run stopped early.
@@ -122,12 +132,75 @@ const REORDER_INTERVAL: u64 = 10;
 
 /// What a checkpoint keeps of the integrator, so that a resumed run takes
 /// the steps the run would have taken: the positions its neighbour lists
-/// were built at (the order of the pair sums follows from them) and the step
-/// of the last reordering.
+/// were built at (the order of the pair sums follows from them), the step
+/// of the last reordering and the rates the next half step is predicted
+/// from.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Resume<const D: usize> {
     pub neighbours: Option<Reference<D>>,
     pub reordered: u64,
+    pub prediction: Option<Prediction<D>>,
+}
+
+/// The rates the next half step is predicted from (`Predictor`), in the
+/// soil's order, each evaluation's with the time of its state: what a
+/// checkpoint keeps of them, on either device.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct Prediction<const D: usize> {
+    pub newer: (Carried<D>, Real),
+    pub older: Option<(Vec<Rate<D>>, Real)>,
+}
+
+/// What a step's half step is predicted from: the rates of the last
+/// evaluation (in the integrator's buffers, in the lists' order of then)
+/// and those of the one before (in the soil's order), each with the time of
+/// the state they were evaluated at.
+#[derive(Default)]
+struct Predictor<const D: usize> {
+    /// Each soil particle's place in the buffers.
+    rank: Vec<u32>,
+    /// The last evaluation's time, while its rates hold for the soil as
+    /// it is (None: the next step evaluates them at its start).
+    newer: Option<Real>,
+    older: Option<(Vec<Rate<D>>, Real)>,
+}
+
+impl<const D: usize> Predictor<D> {
+    /// The rates no longer hold (the soil's particles or materials changed).
+    fn forget(&mut self) {
+        self.newer = None;
+        self.older = None;
+    }
+
+    /// The older rates and the coefficient `c` extrapolating both to time
+    /// `t` (`f(t) = (1 + c) f_newer - c f_older`, `Rate::extrapolated`);
+    /// none where there is one evaluation, or it is at `t`.
+    fn older(&self, t: Real) -> Option<(&[Rate<D>], Real)> {
+        let (rates, older) = self.older.as_ref()?;
+        let newer = self.newer?;
+        (newer < t).then(|| (rates.as_slice(), (t - newer) / (newer - older)))
+    }
+
+    /// Keeps the last evaluation's `rates` as the older ones, before the
+    /// next evaluation writes over them.
+    fn keep_older(&mut self, rates: &[Rate<D>]) {
+        let Some(newer) = self.newer else { return };
+        let (older, at) = self.older.get_or_insert_with(|| (Vec::new(), newer));
+        older.clear();
+        older.extend(self.rank.iter().map(|&k| rates[k as usize]));
+        *at = newer;
+    }
+
+    /// The soil was stored in the order `order` (`Soil::permute`).
+    fn permute(&mut self, order: &[u32]) {
+        if self.newer.is_none() {
+            return;
+        }
+        self.rank = order.iter().map(|&p| self.rank[p as usize]).collect();
+        if let Some((older, _)) = &mut self.older {
+            *older = order.iter().map(|&p| older[p as usize]).collect();
+        }
+    }
 }
 
 /// The owner of the step: the parameters, the neighbour lists and every
@@ -149,6 +222,8 @@ pub struct Integrator<const D: usize> {
     friction_walls: bool,
     /// The buffers of the pair sums, the rates among them.
     buffers: Buffers<D>,
+    /// What the half step is predicted from (`Predictor`).
+    predictor: Predictor<D>,
     /// Steps between reorderings of the soil by cell (None: never; for the
     /// benchmark that measures what reordering buys).
     pub reorder_interval: Option<u64>,
@@ -167,6 +242,7 @@ impl<const D: usize> Integrator<D> {
             seen: Vec::new(),
             friction_walls: sim.friction_walls(),
             buffers: Buffers::default(),
+            predictor: Predictor::default(),
             reorder_interval: Some(REORDER_INTERVAL),
         }
     }
@@ -193,7 +269,17 @@ impl<const D: usize> Integrator<D> {
         Resume {
             neighbours: self.list.reference().cloned(),
             reordered: self.reordered,
+            prediction: self.predictor.newer.map(|at| Prediction {
+                newer: (self.buffers.carried(&self.predictor.rank), at),
+                older: self.predictor.older.clone(),
+            }),
         }
+    }
+
+    /// The soil's state was changed between steps (from Python): the next
+    /// step evaluates its rates afresh.
+    pub fn soil_changed(&mut self) {
+        self.predictor.forget();
     }
 
     /// Takes up where the integrator of a checkpoint left off (`Resume`):
@@ -201,6 +287,16 @@ impl<const D: usize> Integrator<D> {
     /// terrain held there.
     pub fn resume(&mut self, sim: &mut Simulation<D>, state: &Resume<D>) {
         self.reordered = state.reordered;
+        self.predictor.forget();
+        if let Some(p) = &state.prediction {
+            let (carried, at) = &p.newer;
+            if carried.rates.len() == sim.soil.len() {
+                self.buffers.restore(carried);
+                self.predictor.rank = (0..carried.rates.len() as u32).collect();
+                self.predictor.newer = Some(*at);
+                self.predictor.older = p.older.clone();
+            }
+        }
         match &state.neighbours {
             Some(reference) if reference.len() == sim.soil.len() => {
                 let reach = sim.list_reach();
@@ -266,17 +362,24 @@ impl<const D: usize> Integrator<D> {
             list: &self.list,
         };
         Self::model(&self.params, sim).rates(&around, &mut self.buffers, self.friction_walls);
+        self.predictor.rank.clear();
+        self.predictor.rank.extend_from_slice(self.list.rank());
     }
 
     /// Writes the sub-step from the simulation's state into `self.next`.
     fn advance(&mut self, sim: &Simulation<D>, dt: Real, substep: Substep) {
+        let older = match substep {
+            Substep::Half => self.predictor.older(sim.time),
+            Substep::Full => None,
+        };
         advance(
             &sim.soil,
             &mut self.next,
             Rates {
                 rates: self.buffers.rates(),
+                older,
                 contacts: self.buffers.contacts(),
-                rank: self.list.rank(),
+                rank: &self.predictor.rank,
                 friction: self.params.friction,
                 pore_pressure_ratio: sim.stages.pore_pressure_ratio(),
                 load_time: self.params.load_time,
@@ -299,7 +402,7 @@ impl<const D: usize> Integrator<D> {
     pub fn stable_dt(&self, sim: &Simulation<D>) -> Real {
         let h = sim.kernel.h();
         let (cfl, cf) = (self.params.cfl, self.params.force_factor);
-        let (soil, rates, rank) = (&sim.soil, self.buffers.rates(), self.list.rank());
+        let (soil, rates, rank) = (&sim.soil, self.buffers.rates(), &self.predictor.rank);
         (0..soil.len())
             .into_par_iter()
             .map(|i| {
@@ -342,14 +445,22 @@ impl<const D: usize> Integrator<D> {
     }
 
     fn take_step(&mut self, sim: &mut Simulation<D>, limit: Real) -> Result<(), Diverged> {
+        let applied = sim.stages.applied();
         sim.apply_stages();
+        if sim.stages.applied() != applied {
+            self.predictor.forget();
+        }
         if sim.make_entrained() > 0 {
             self.next.clone_from(&sim.soil.state);
             self.list.invalidate();
+            self.predictor.forget();
         }
         self.reorder_when_due(sim);
-        self.evaluate(sim, false);
-        self.start_loads(sim);
+        if self.predictor.newer.is_none() {
+            self.evaluate(sim, false);
+            self.predictor.newer = Some(sim.time);
+            self.start_loads(sim);
+        }
         let mut dt = self.stable_dt(sim);
         // The clock lands exactly on the first of these times the step reaches.
         let mut lands_on = None;
@@ -364,7 +475,9 @@ impl<const D: usize> Integrator<D> {
             return Err(Diverged(format!("time step is {dt} at t = {}", sim.time)));
         }
         self.advance(sim, dt, Substep::Half);
+        self.predictor.keep_older(self.buffers.rates());
         self.evaluate(sim, true);
+        self.predictor.newer = Some(sim.time + 0.5 * dt);
         self.advance(sim, dt, Substep::Full);
         let (dx, friction) = (self.params.dx, self.params.friction.as_ref());
         let r_u = sim.stages.pore_pressure_ratio();
@@ -378,6 +491,7 @@ impl<const D: usize> Integrator<D> {
             contact::terrain(&mut self.next, &site.bed, dx, law_at);
             if drop_off_terrain(&mut self.next, sim).is_some() {
                 self.list.invalidate();
+                self.predictor.forget();
             }
         } else if let Some(tank) = &self.params.tank {
             let periodic = self.params.period.is_some();
@@ -399,7 +513,7 @@ impl<const D: usize> Integrator<D> {
         if !self.friction_walls || sim.soil.load.len() == n {
             return;
         }
-        let (contacts, rank) = (self.buffers.contacts(), self.list.rank());
+        let (contacts, rank) = (self.buffers.contacts(), &self.predictor.rank);
         sim.soil.load = (0..n)
             .map(|i| [contacts[rank[i] as usize].push.norm(); 2])
             .collect();
@@ -419,6 +533,7 @@ impl<const D: usize> Integrator<D> {
         }
         // `self.next` is rewritten from the soil before it is read.
         sim.soil.permute(self.list.order(), &mut self.seen);
+        self.predictor.permute(self.list.order());
         self.list.permuted();
         self.reordered = sim.steps;
     }
@@ -532,7 +647,7 @@ pub fn check<const D: usize>(s: &State<D>, sim: &Simulation<D>) -> Result<(), Di
 
 #[derive(Clone, Copy, PartialEq)]
 enum Substep {
-    /// `y_h = y_n + dt/2 f(y_n)`, positions with the old velocity.
+    /// `y_h = y_n + dt/2 f_n`, positions with the old velocity.
     Half,
     /// `y_{n+1} = y_n + dt f(y_h)`, positions with the mean of old and new
     /// velocities; the plastic strain accumulates `dt lambda_dot / sqrt(3)`
@@ -545,6 +660,9 @@ enum Substep {
 /// both in the cell list's order, `rank` giving each particle's place in it.
 struct Rates<'a, const D: usize> {
     rates: &'a [Rate<D>],
+    /// The half step's: the older rates, in the soil's order, and the
+    /// coefficient of the prediction (`Predictor::older`).
+    older: Option<(&'a [Rate<D>], Real)>,
     contacts: &'a [Contact<D>],
     rank: &'a [u32],
     friction: Option<FrictionLaw>,
@@ -604,7 +722,10 @@ fn advance<const D: usize>(
         .enumerate()
         .for_each(|(i, (x, v, rho, sigma, adps))| {
             let k = rates.rank[i] as usize;
-            let r = &rates.rates[k];
+            let r = &match rates.older {
+                Some((older, c)) => rates.rates[k].extrapolated(&older[i], c),
+                None => rates.rates[k],
+            };
             let material = &model.materials[from.material[i] as usize];
             let (sigma_at, v_at) = if full {
                 (*sigma, *v)
@@ -647,4 +768,53 @@ fn advance<const D: usize>(
             *sigma = Sym3::from(&m.admissible(&trial.tensor()));
             *adps = from.adps[i] + if full { dlambda * dt * inv_sqrt3 } else { 0.0 };
         });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A rate that changes linearly in time, `r(t) = r0 + t r1`, for one
+    /// particle.
+    fn linear(t: Real) -> Rate<2> {
+        Rate {
+            drho: 3.0 - 2.0 * t,
+            grad_v: nalgebra::Matrix2::new(1.0, t, -t, 2.0 + 5.0 * t),
+            acc: Vector::<2>::new(-9.81 + t, 4.0 * t),
+            neighbours: 7,
+        }
+    }
+
+    /// The half step's prediction is the linear extrapolation of the last
+    /// two evaluations to the step's start, so it is exact for rates
+    /// linear in time whatever the steps (here a fresh evaluation at the
+    /// start, then steps of 1e-3, 4e-4 and 2e-3 s), and none right after a
+    /// fresh evaluation or once the predictor has forgotten.
+    #[test]
+    fn the_half_step_takes_the_rates_extrapolated_to_the_steps_start() {
+        let mut p = Predictor::<2> {
+            rank: vec![0],
+            newer: Some(0.0),
+            older: None,
+        };
+        assert!(p.older(0.0).is_none(), "one evaluation, at the start");
+        let mut t = 0.0;
+        let mut last = linear(0.0);
+        for dt in [1e-3, 4e-4, 2e-3] {
+            p.keep_older(&[last]);
+            let half = t + 0.5 * dt;
+            last = linear(half);
+            p.newer = Some(half);
+            t += dt;
+            let (older, c) = p.older(t).expect("two evaluations");
+            let predicted = last.extrapolated(&older[0], c);
+            let exact = linear(t);
+            assert!((predicted.drho - exact.drho).abs() < 1e-12);
+            assert!((predicted.grad_v - exact.grad_v).norm() < 1e-12);
+            assert!((predicted.acc - exact.acc).norm() < 1e-12);
+            assert_eq!(predicted.neighbours, 7);
+        }
+        p.forget();
+        assert!(p.older(t).is_none());
+    }
 }

@@ -77,7 +77,7 @@ pub struct Model<'a, const D: usize> {
 /// bracket of the momentum equation (`f_ji = -f_ij`, so one pair's bracket
 /// serves both particles), and the velocity gradient, from which
 /// `Model::stress_rate` gives the stress rate where the step is taken.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Rate<const D: usize> {
     pub drho: Real,
     pub grad_v: Matrix<D>,
@@ -99,6 +99,18 @@ impl<const D: usize> Default for Rate<D> {
 }
 
 impl<const D: usize> Rate<D> {
+    /// The rates extrapolated linearly from `older` through these to `c` of
+    /// the interval between them beyond these, `(1 + c) self - c older`
+    /// (the neighbours these have).
+    pub fn extrapolated(&self, older: &Rate<D>, c: Real) -> Rate<D> {
+        Rate {
+            drho: (1.0 + c) * self.drho - c * older.drho,
+            grad_v: self.grad_v * (1.0 + c) - older.grad_v * c,
+            acc: self.acc * (1.0 + c) - older.acc * c,
+            neighbours: self.neighbours,
+        }
+    }
+
     /// Adds neighbour j of density `rho_j` and volume `V_j`, with `grad =
     /// grad_i W_ij`, `v_ij = v_i - v_j` and the bracket `f_ij`. Pair ij adds
     /// to j what it adds to i with `grad`, `v_ij` and `f_ij` reversed.
@@ -621,6 +633,35 @@ impl<const D: usize> Buffers<D> {
     pub fn contacts(&self) -> &[Contact<D>] {
         &self.contacts
     }
+
+    /// The last evaluation in the soil's order, particle i's at `rank[i]`.
+    pub fn carried(&self, rank: &[u32]) -> Carried<D> {
+        let contacts = match self.contacts.is_empty() {
+            true => Vec::new(),
+            false => rank.iter().map(|&k| self.contacts[k as usize]).collect(),
+        };
+        Carried {
+            rates: rank.iter().map(|&k| self.rates[k as usize]).collect(),
+            contacts,
+            max_kinematic_viscosity: self.max_kinematic_viscosity,
+        }
+    }
+
+    /// Takes up an evaluation `carried` kept (in the soil's order).
+    pub fn restore(&mut self, carried: &Carried<D>) {
+        self.rates.clone_from(&carried.rates);
+        self.contacts.clone_from(&carried.contacts);
+        self.max_kinematic_viscosity = carried.max_kinematic_viscosity;
+    }
+}
+
+/// An evaluation's rates in the soil's order (`Buffers::carried`): what a
+/// checkpoint keeps of the rates a step carries to the next.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct Carried<const D: usize> {
+    pub rates: Vec<Rate<D>>,
+    pub contacts: Vec<Contact<D>>,
+    pub max_kinematic_viscosity: Real,
 }
 
 #[cfg(test)]

@@ -1,7 +1,8 @@
 // The time step on the device (gpu::step): the stable time step's
-// reduction, the midpoint scheme's two sub-steps with the Drucker-Prager
-// stress update and basal friction (integrator::advance), the tank's
-// contact (contact::tank) or a field's terrain contact
+// reduction, the midpoint scheme's two sub-steps (the half step's rates
+// predicted from the last two evaluations, integrator::Predictor) with the
+// Drucker-Prager stress update and basal friction (integrator::advance),
+// the tank's contact (contact::tank) or a field's terrain contact
 // (contact::terrain) and the check of the new state
 // (integrator::Integrator::check). State A is the step's start y_n, state
 // B the half step, then the next step.
@@ -45,6 +46,8 @@
 // The ground: a field case's bed, the bed's share, the law over the map
 // (gpu::terrain, shaders/terrain.wgsl).
 @group(0) @binding(22) var<storage, read_write> terrain: array<f64>;
+// The rates of the evaluation before the last (the half step's prediction).
+@group(0) @binding(23) var<storage, read_write> older: array<f64>;
 
 const STRIDE: u32 = 2u + D * D + D;
 const MATERIAL: u32 = 24u;
@@ -380,6 +383,16 @@ fn slide(law: Law, v: array<f64, 3>, push: array<f64, 3>, basal: f64, rho: f64, 
     return out;
 }
 
+// Entry k of the rates a sub-step takes: the last evaluation's, or for the
+// half step those extrapolated from the two last, (1 + c) newer - c older
+// (Rate::extrapolated; c = 0: one evaluation).
+fn rate_of(k: u32, full: bool) -> f64 {
+    if full || step.predict == 0.0 {
+        return rate[k];
+    }
+    return (1.0 + step.predict) * rate[k] - step.predict * older[k];
+}
+
 // One sub-step from state A into state B (integrator::advance): the load
 // relaxed toward the push, the velocity with basal friction, the position,
 // the density with its floor, the stress with the rate evaluated at A
@@ -397,7 +410,7 @@ fn advance(i: u32, full: bool) {
     var l = mat3x3<f64>();
     for (var a = 0u; a < D; a++) {
         for (var c = 0u; c < D; c++) {
-            l[c][a] = rate[r + 1u + a * D + c];
+            l[c][a] = rate_of(r + 1u + a * D + c, full);
         }
     }
     var s_from: array<f64, 6>;
@@ -410,7 +423,7 @@ fn advance(i: u32, full: bool) {
     var v_new: array<f64, 3>;
     for (var a = 0u; a < D; a++) {
         v_from[a] = v_a[i * D + a];
-        v_new[a] = v_from[a] + rate[r + 1u + D * D + a] * dt;
+        v_new[a] = v_from[a] + rate_of(r + 1u + D * D + a, full) * dt;
     }
     var ds: StressRate;
     let neighbours = rate[r + 1u + D * D + D];
@@ -481,7 +494,7 @@ fn advance(i: u32, full: bool) {
         }
     }
     let density = materials[m * MATERIAL];
-    rho_b[i] = max(rho_a[i] + rate[r] * dt, step.min_density_ratio * density);
+    rho_b[i] = max(rho_a[i] + rate_of(r, full) * dt, step.min_density_ratio * density);
     var trial: array<f64, 6>;
     let d = ds.rate;
     let upper = array<f64, 6>(d[0][0], d[1][1], d[2][2], d[1][0], d[2][0], d[2][1]);

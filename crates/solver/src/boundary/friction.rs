@@ -37,7 +37,7 @@ use crate::space::{Real, Vector, indices};
 /// contact is one half on each side), so a stress `tau` on the bed is the
 /// acceleration `tau basal_i / rho_i` of particle i, and the push is
 /// `|sigma_nn| basal / rho` of the particle's own normal stress.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Contact<const D: usize> {
     pub push: Vector<D>,
     pub basal: Real,
