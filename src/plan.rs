@@ -239,7 +239,9 @@ fn run_outputs<const D: usize>(sim: &Simulation<D>, report: &Report) -> (usize, 
 /// its material's critical angle: on the Mangeney incline such a layer of
 /// two spacings creeps at 19 degrees (its top row, barely confined, slides
 /// on the row below), one of three fails at 22, one of four holds at both
-/// (docs/validation.md, "a layer alone on the incline"). A layer built at
+/// (docs/validation.md, "a layer alone on the incline"; measured with the
+/// two-evaluation midpoint step: with one evaluation a step the layer of
+/// two holds at 19 and 22 degrees and fails at 23.5). A layer built at
 /// rest (the default) holds from one spacing (tests/erosion.rs).
 pub const RESOLVED_LAYER: usize = 4;
 

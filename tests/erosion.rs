@@ -543,8 +543,7 @@ fn layer_alone(thickness: f64, slope: f64, stress: &str) -> (f64, f64) {
 /// A layer of two spacings holds at the beads' repose angle, 23.5 degrees
 /// (`erodible.stress = "rest"`, `scene::rest`): over 3 s under 1 % of it
 /// moves more than dx and its rows less than 0.1 dx. Built with the case's
-/// geostatic stress, the same layer creeps at 19 degrees (its top row 4.0
-/// mm in 3 s; the slow test below).
+/// geostatic stress, the same layer fails there (the slow test below).
 #[test]
 fn a_layer_of_two_spacings_rests_at_the_repose_angle() {
     let (moved, rows) = layer_alone(0.01, 23.5, "rest");
@@ -552,15 +551,20 @@ fn a_layer_of_two_spacings_rests_at_the_repose_angle() {
 }
 
 /// What the test above rests on, both ways (slow: `cargo test --release --
-/// --ignored`): the layer built with the case's initial stress creeps at 19
-/// degrees (its rows over 0.5 dx in 3 s); the one at rest fails above the
-/// material's friction angle (26 degrees against 25.5), where no stress
-/// holds it.
+/// --ignored`): the layer built with the case's initial stress fails at
+/// 23.5 degrees, where the one at rest holds (62 % of it moved, rows 6.7
+/// dx in 3 s; it holds at 19 and 22 degrees, rows 0.002 and 0.012 dx,
+/// where with the two-evaluation midpoint step it crept at 19,
+/// docs/PHYSICS.md section 8); the one at rest fails above the material's
+/// friction angle (26 degrees against 25.5), where no stress holds it.
 #[test]
 #[ignore]
-fn a_layer_with_the_geostatic_stress_creeps_and_one_at_rest_fails_above_phi() {
-    let (_, rows) = layer_alone(0.01, 19.0, "initial_stress");
-    assert!(rows > 0.5, "geostatic: rows {rows} dx");
+fn a_layer_with_the_geostatic_stress_fails_where_one_at_rest_holds_and_that_fails_above_phi() {
+    let (moved, rows) = layer_alone(0.01, 23.5, "initial_stress");
+    assert!(
+        moved > 0.2 && rows > 0.5,
+        "geostatic: moved {moved}, rows {rows} dx"
+    );
     let (moved, _) = layer_alone(0.01, 26.0, "rest");
     assert!(moved > 0.2, "at 26 degrees: moved {moved}");
 }
