@@ -163,6 +163,9 @@ struct Predictor<const D: usize> {
     /// it is (None: the next step evaluates them at its start).
     newer: Option<Real>,
     older: Option<(Vec<Rate<D>>, Real)>,
+    /// The buffers of a reordering (`permute`), kept so that it allocates
+    /// nothing.
+    reordered: (Vec<u32>, Vec<Rate<D>>),
 }
 
 impl<const D: usize> Predictor<D> {
@@ -196,9 +199,14 @@ impl<const D: usize> Predictor<D> {
         if self.newer.is_none() {
             return;
         }
-        self.rank = order.iter().map(|&p| self.rank[p as usize]).collect();
+        let (rank, rates) = &mut self.reordered;
+        rank.clear();
+        rank.extend(order.iter().map(|&p| self.rank[p as usize]));
+        std::mem::swap(&mut self.rank, rank);
         if let Some((older, _)) = &mut self.older {
-            *older = order.iter().map(|&p| older[p as usize]).collect();
+            rates.clear();
+            rates.extend(order.iter().map(|&p| older[p as usize]));
+            std::mem::swap(older, rates);
         }
     }
 }
@@ -795,7 +803,7 @@ mod tests {
         let mut p = Predictor::<2> {
             rank: vec![0],
             newer: Some(0.0),
-            older: None,
+            ..Default::default()
         };
         assert!(p.older(0.0).is_none(), "one evaluation, at the start");
         let mut t = 0.0;
